@@ -4,12 +4,18 @@ A walk is a :class:`FootstepPlan`: the two feet where the robot stands, then the
 support feet. ``supports[0]`` is one of the standing feet (the first foot the ZMP moves to); each
 following support is where the swing foot lands, alternating sides.
 
-The relative commands of the seed are typed functions over plans:
+The relative commands of the seed are pure functions over immutable plans; each returns a new
+plan, checked by :func:`check_feasibility`:
 
 - :func:`stepseq` -- relative steps ``(dx, dy, dtheta_deg)``;
 - :func:`arc` -- walking tangent to an arc;
 - :func:`arc_centered` -- facing the centre of an arc and stepping sideways along it;
-- :func:`last_support` -- bringing the feet side by side.
+- :func:`last_support` -- bringing the feet side by side;
+- :func:`absolute_plan` -- absolute footsteps from a planner.
+
+Every :class:`~mpcwalk.errors.FootstepError` raised here has ``step_index`` equal to the index in
+``plan.supports`` of the offending support (0 for the standing feet), or None for an argument
+that names no step.
 """
 
 from __future__ import annotations
@@ -22,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import FootstepError
-from .geometry import rotation_2d, sole_rectangle
+from .geometry import polygons_overlap, rotation_2d, sole_rectangle
+from .params import FeasibilityLimits, WalkingParameters
 
 
 class Side(enum.Enum):
@@ -170,10 +177,407 @@ def standing_feet(
 
 
 def steps_as_triples(values: Sequence[float]) -> list[tuple[float, float, float]]:
-    """Group a flat ``dx dy dtheta_deg ...`` sequence into triples (raises if not a multiple of 3)."""
+    """Group a flat ``dx dy dtheta_deg ...`` sequence into triples (raises unless 3 divides it)."""
     values = list(values)
     if len(values) % 3 != 0 or not values:
         raise FootstepError(
             None, f"stepseq needs groups of three numbers (dx dy dtheta_deg), got {len(values)}"
         )
     return [tuple(float(v) for v in values[i : i + 3]) for i in range(0, len(values), 3)]
+
+
+_DEFAULT_PARAMETERS = WalkingParameters()
+_DEFAULT_LIMITS = FeasibilityLimits()
+
+#: Slack [m or rad] on the feasibility bounds, so values computed exactly at a bound pass.
+_TOLERANCE = 1e-9
+
+
+def _lateral_range(side: Side, limits: FeasibilityLimits) -> str:
+    if side is Side.LEFT:
+        return f"{limits.min_width:g} m <= dy <= {limits.max_width:g} m"
+    return f"{-limits.max_width:g} m <= dy <= {-limits.min_width:g} m"
+
+
+def _lateral_problem(
+    dy: float, side: Side, reference: str, limits: FeasibilityLimits, check_width: bool = True
+) -> str | None:
+    """Why ``dy`` [m] puts a ``side`` foot on the wrong side of, or too far from, a reference."""
+    lateral = side.sign * dy
+    need = f"a {side.value} step needs {_lateral_range(side, limits)}"
+    toward = "left" if side is Side.LEFT else "right"
+    if lateral <= 0.0:
+        where = (
+            f"{abs(dy):.4g} m to the {side.other.value.upper()} of" if dy != 0.0 else "in line with"
+        )
+        return (
+            f"the {side.value} foot would land {where} the {reference} (feet crossing: both "
+            f"feet on the same side); {need}"
+        )
+    if lateral < limits.min_width - _TOLERANCE:
+        return (
+            f"the {side.value} foot would land only {lateral:.4g} m to the {toward} of the "
+            f"{reference} (feet too close); {need}"
+        )
+    if check_width and lateral > limits.max_width + _TOLERANCE:
+        return (
+            f"the {side.value} foot would land {lateral:.4g} m to the {toward} of the "
+            f"{reference} (step too wide); {need}"
+        )
+    return None
+
+
+def _step_problem(
+    step: Footstep, previous: Footstep, params: WalkingParameters, limits: FeasibilityLimits
+) -> str | None:
+    """Why landing ``step`` after support ``previous`` is infeasible, or None if it is feasible."""
+    dx, dy, dyaw = step.in_frame_of(previous)
+    reference = f"{previous.side.value} support"
+    problem = _lateral_problem(dy, step.side, reference, limits)
+    if problem is not None:
+        return problem
+    allowed_dx = f"dx must be in [{-limits.max_backward:g}, {limits.max_forward:g}] m"
+    if dx > limits.max_forward + _TOLERANCE:
+        return (
+            f"the {step.side.value} foot would land {dx:.4g} m ahead of the {reference} "
+            f"(step too long); {allowed_dx}"
+        )
+    if dx < -limits.max_backward - _TOLERANCE:
+        return (
+            f"the {step.side.value} foot would land {-dx:.4g} m behind the {reference} "
+            f"(backward step too long); {allowed_dx}"
+        )
+    if abs(dyaw) > limits.max_rotation + _TOLERANCE:
+        return (
+            f"the {step.side.value} foot would turn by {math.degrees(dyaw):.4g} deg relative to "
+            f"the {reference} (too much rotation); |dtheta| must be <= "
+            f"{math.degrees(limits.max_rotation):.4g} deg"
+        )
+    if limits.check_overlap and polygons_overlap(
+        step.sole(params.foot_length, params.foot_width),
+        previous.sole(params.foot_length, params.foot_width),
+    ):
+        return (
+            f"the {step.side.value} sole would overlap the {reference} sole (dx={dx:.4g} m, "
+            f"dy={dy:.4g} m, dtheta={math.degrees(dyaw):.4g} deg); widen |dy| or turn less"
+        )
+    return None
+
+
+def check_feasibility(
+    plan: FootstepPlan,
+    params: WalkingParameters = _DEFAULT_PARAMETERS,
+    limits: FeasibilityLimits = _DEFAULT_LIMITS,
+) -> None:
+    """Check every landing of a plan against the step limits.
+
+    Each landing ``supports[k]`` (``k >= 1``) is expressed in the frame of ``supports[k - 1]`` as
+    ``(dx, dy, dyaw)`` and must satisfy :class:`~mpcwalk.params.FeasibilityLimits`. The standing
+    feet must not cross (the right foot at least ``min_width`` to the right of the left foot) nor
+    overlap. Nothing is checked if ``limits.enabled`` is False.
+
+    Args:
+        plan: The plan to check.
+        params: Walking parameters (the foot sole size).
+        limits: Step limits.
+
+    Raises:
+        FootstepError: For the first infeasible support, with its index in ``plan.supports``
+            (0 for the standing feet) and the offending values next to the allowed range.
+    """
+    if not limits.enabled:
+        return
+    _, dy, _ = plan.right_start.in_frame_of(plan.left_start)
+    problem = _lateral_problem(dy, Side.RIGHT, "left foot (standing feet)", limits, False)
+    if problem is None and limits.check_overlap and polygons_overlap(
+        plan.left_start.sole(params.foot_length, params.foot_width),
+        plan.right_start.sole(params.foot_length, params.foot_width),
+    ):
+        problem = "the standing feet overlap; move them further apart"
+    if problem is not None:
+        raise FootstepError(0, problem)
+    for index in range(1, len(plan.supports)):
+        problem = _step_problem(plan.supports[index], plan.supports[index - 1], params, limits)
+        if problem is not None:
+            raise FootstepError(index, problem)
+
+
+def absolute_plan(
+    left_start: Footstep,
+    right_start: Footstep,
+    supports: Sequence[Footstep],
+    params: WalkingParameters = _DEFAULT_PARAMETERS,
+    limits: FeasibilityLimits = _DEFAULT_LIMITS,
+) -> FootstepPlan:
+    """A checked plan from absolute footsteps (world frame), as a footstep planner gives them.
+
+    Raises:
+        FootstepError: If the plan is ill-formed or a step is infeasible.
+    """
+    plan = FootstepPlan(left_start, right_start, tuple(supports))
+    check_feasibility(plan, params, limits)
+    return plan
+
+
+def stepseq(
+    steps: Sequence[Sequence[float]],
+    params: WalkingParameters = _DEFAULT_PARAMETERS,
+    limits: FeasibilityLimits = _DEFAULT_LIMITS,
+    plan: FootstepPlan | None = None,
+) -> FootstepPlan:
+    """Support feet from relative steps, the seed's ``:stepseq``.
+
+    Each triple ``(dx, dy, dtheta_deg)`` [m, m, degrees] is the next support foot in the frame
+    of the previous support foot. Without ``plan``, the first triple is relative to the initial
+    CoM ground projection (origin, heading 0): it places the first support, whose side follows
+    the sign of ``dy``; the other foot stands at the mirror image through the origin (position
+    negated, same yaw), so the CoM starts above the midpoint of the feet. Sides then alternate.
+    With ``plan``, every triple continues from ``plan.supports[-1]``. A ``dy`` of the wrong sign
+    is not fixed: the crossing step is rejected.
+
+    Args:
+        steps: ``(dx, dy, dtheta_deg)`` triples.
+        params: Walking parameters (foot size).
+        limits: Step limits.
+        plan: Plan to continue, or None to start from the standing robot.
+
+    Returns:
+        The new plan.
+
+    Raises:
+        FootstepError: If a triple is malformed, the first ``dy`` is 0, or a step is infeasible.
+    """
+    supports: list[Footstep] = [] if plan is None else list(plan.supports)
+    for step in steps:
+        values = tuple(float(v) for v in step)
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise FootstepError(
+                len(supports), f"a step is three finite numbers (dx dy dtheta_deg), got {step}"
+            )
+        dx, dy, dtheta = values[0], values[1], math.radians(values[2])
+        if not supports:
+            if dy == 0.0:
+                raise FootstepError(
+                    0, "the first step needs dy != 0: its sign picks the first support foot "
+                    "(dy > 0 left, dy < 0 right), e.g. 0 0.095 0"
+                )
+            side = Side.LEFT if dy > 0.0 else Side.RIGHT
+            supports.append(Footstep(dx, dy, dtheta, side))
+        else:
+            previous = supports[-1]
+            supports.append(previous.relative(dx, dy, dtheta, previous.side.other))
+    if not supports:
+        raise FootstepError(None, "stepseq needs at least one step (dx dy dtheta_deg)")
+    if plan is None:
+        first = supports[0]
+        mirror = Footstep(-first.x, -first.y, first.yaw, first.side.other)
+        left, right = (first, mirror) if first.side is Side.LEFT else (mirror, first)
+    else:
+        left, right = plan.left_start, plan.right_start
+    return absolute_plan(left, right, supports, params, limits)
+
+
+def last_support(
+    plan: FootstepPlan,
+    params: WalkingParameters = _DEFAULT_PARAMETERS,
+    limits: FeasibilityLimits = _DEFAULT_LIMITS,
+) -> FootstepPlan:
+    """Bring the swing foot side by side with the last support, the seed's ``:lastsupport``.
+
+    The landing is at ``(0, ±feet_spacing, 0)`` in the frame of the last support (``+`` for a
+    left foot). The plan is returned unchanged if the feet already stand that way.
+    """
+    last = plan.supports[-1]
+    swing = last.side.other
+    target = last.relative(0.0, swing.sign * params.feet_spacing, 0.0, swing)
+    left, right = plan.final_feet()
+    current = left if swing is Side.LEFT else right
+    if np.allclose(current.in_frame_of(last), target.in_frame_of(last), atol=_TOLERANCE):
+        return plan
+    supports = plan.supports + (target,)
+    return absolute_plan(plan.left_start, plan.right_start, supports, params, limits)
+
+
+def _arc_angles(angle: float, radius: float, max_arc_step: float) -> list[float]:
+    """Signed arc angles [rad] of the successive robot frames (seed equation 1.1)."""
+    total = abs(angle)
+    theta_step = max_arc_step / radius
+    count = math.floor(total * radius / max_arc_step + _TOLERANCE)
+    angles = [k * theta_step for k in range(1, count + 1)]
+    if total - count * theta_step > _TOLERANCE:
+        angles.append(total)
+    elif angles:
+        angles[-1] = total
+    return [math.copysign(a, angle) for a in angles]
+
+
+def _arc_start(
+    name: str, plan: FootstepPlan | None, first_support: Side, params: WalkingParameters
+) -> tuple[Footstep, Footstep, tuple[Footstep, ...], np.ndarray, float]:
+    """Standing feet, supports so far and robot frame (position [m], heading [rad]) of an arc."""
+    if not isinstance(first_support, Side):
+        raise FootstepError(None, f"{name}: first_support must be a Side, not {first_support!r}")
+    if plan is None:
+        left, right = standing_feet(feet_spacing=params.feet_spacing)
+        return left, right, (left if first_support is Side.LEFT else right,), np.zeros(2), 0.0
+    last = plan.supports[-1]
+    if first_support is not last.side:
+        raise FootstepError(
+            len(plan.supports) - 1,
+            f"{name} continues from the plan's last support, the {last.side.value} foot, so "
+            f"first_support must be {last.side.name}, not {first_support.name}",
+        )
+    left, right = plan.final_feet()
+    origin = 0.5 * (left.position + right.position)
+    return plan.left_start, plan.right_start, plan.supports, origin, last.yaw
+
+
+def _circle_frame(
+    centre: np.ndarray, radius: float, polar: float, heading: float, rotation: float
+) -> Footstep:
+    """Robot frame rotated by ``rotation`` [rad] about ``centre`` (side is a placeholder)."""
+    x, y = centre + radius * np.array([math.cos(polar + rotation), math.sin(polar + rotation)])
+    return Footstep(float(x), float(y), heading + rotation, Side.LEFT)
+
+
+def _foot_in(frame: Footstep, side: Side, feet_spacing: float) -> Footstep:
+    return frame.relative(0.0, side.sign * feet_spacing / 2, 0.0, side)
+
+
+def arc(
+    x: float,
+    y: float,
+    angle_deg: float,
+    first_support: Side,
+    params: WalkingParameters = _DEFAULT_PARAMETERS,
+    limits: FeasibilityLimits = _DEFAULT_LIMITS,
+    plan: FootstepPlan | None = None,
+) -> FootstepPlan:
+    r"""Walk tangent to an arc, the seed's ``:arc``.
+
+    The centre ``c = (x, y)`` is given in the robot frame: the origin with heading 0 (feet at
+    ``±feet_spacing/2``) without ``plan``, else the midpoint of the last two feet with the last
+    support's heading. The arc is split as in the seed (equation 1.1), with ``StepMax =
+    params.max_arc_step``:
+
+    .. math::
+
+        R = \sqrt{x^2 + y^2}, \quad n = \lfloor |\theta| R / \mathrm{StepMax} \rfloor, \quad
+        \theta_s = \mathrm{StepMax} / R, \quad \theta_l = |\theta| - n \theta_s
+
+    The robot frame turns about ``c`` by ``s \phi_k`` with ``\phi_k = k \theta_s`` (and a last
+    ``\phi = \theta`` if ``\theta_l > 0``), ``s = +1`` (counter-clockwise) when the centre is on
+    the left (``y > 0``), ``-1`` when it is on the right; a negative angle walks backwards. With
+    ``\alpha_0`` the polar angle of the robot about ``c``, frame ``k`` and the foot of side
+    ``\sigma`` (``+1`` left, ``-1`` right, spacing ``\Delta``) are
+
+    .. math::
+
+        p_k = c + R \begin{bmatrix} \cos(\alpha_0 + s\phi_k) \\ \sin(\alpha_0 + s\phi_k)
+        \end{bmatrix}, \quad \psi_k = \alpha_0 + s\phi_k + s\frac{\pi}{2}, \quad
+        f_k = p_k + \sigma \frac{\Delta}{2} \begin{bmatrix} -\sin\psi_k \\ \cos\psi_k
+        \end{bmatrix}
+
+    so the foot on the centre's side lies on the circle ``R - \Delta/2`` and the other on
+    ``R + \Delta/2``, both heading along the tangent. For ``x = 0`` and ``y = sR`` this is
+    ``f_k = (r \sin\phi_k, s(R - r \cos\phi_k))`` with ``r = R - s\sigma\Delta/2`` (the seed's
+    printed formula garbles it). Landing ``k`` is the foot of alternating side, the swing foot
+    (opposite ``first_support``) first. If ``x != 0`` the start heading is not tangent and the
+    first landing turns onto the tangent. Finish with :func:`last_support`.
+
+    Args:
+        x: Centre abscissa in the robot frame [m].
+        y: Centre ordinate in the robot frame [m], nonzero.
+        angle_deg: Arc angle in degrees, negative to walk backwards.
+        first_support: Support foot at the start; with ``plan``, its last support.
+        params: Walking parameters (``max_arc_step``, ``feet_spacing``, foot size).
+        limits: Step limits.
+        plan: Plan to continue, or None.
+
+    Raises:
+        FootstepError: If the centre is on the heading line or too close, ``first_support``
+            does not match ``plan``, or a step is infeasible.
+    """
+    radius = math.hypot(x, y)
+    if y == 0.0:
+        raise FootstepError(None, f"arc: the centre ({x:g}, 0) m is on the robot's heading line; "
+                            "put it on the left (y > 0) or the right (y < 0)")
+    if radius <= params.feet_spacing / 2:
+        raise FootstepError(None, f"arc: radius {radius:.4g} m must exceed half the feet spacing "
+                            f"({params.feet_spacing / 2:g} m)")
+    left, right, supports, origin, yaw = _arc_start("arc", plan, first_support, params)
+    turn = 1.0 if y > 0.0 else -1.0
+    centre = origin + rotation_2d(yaw) @ np.array([x, y])
+    polar = math.atan2(origin[1] - centre[1], origin[0] - centre[0])
+    heading = yaw + math.remainder(polar + turn * math.pi / 2 - yaw, 2 * math.pi)
+    side = first_support.other
+    landings = []
+    for angle in _arc_angles(math.radians(angle_deg), radius, params.max_arc_step):
+        frame = _circle_frame(centre, radius, polar, heading, turn * angle)
+        landings.append(_foot_in(frame, side, params.feet_spacing))
+        side = side.other
+    return absolute_plan(left, right, supports + tuple(landings), params, limits)
+
+
+def arc_centered(
+    x: float,
+    y: float,
+    angle_deg: float,
+    first_support: Side,
+    params: WalkingParameters = _DEFAULT_PARAMETERS,
+    limits: FeasibilityLimits = _DEFAULT_LIMITS,
+    plan: FootstepPlan | None = None,
+) -> FootstepPlan:
+    r"""Face the centre of an arc and step sideways along it, the seed's ``:arccentered``.
+
+    Same robot frame and split ``n, \theta_s, \theta_l`` as :func:`arc`, but the robot turns
+    about ``c`` by ``+\phi_k`` (counter-clockwise for a positive angle, which moves it to its
+    right) with its heading pointing at the centre:
+
+    .. math::
+
+        p_k = c + R \begin{bmatrix} \cos(\alpha_0 + \phi_k) \\ \sin(\alpha_0 + \phi_k)
+        \end{bmatrix}, \quad \psi_k = \alpha_0 + \phi_k + \pi
+
+    The feet sit at ``±\Delta/2`` along the tangent, at ``\sqrt{R^2 + \Delta^2/4}`` from ``c``.
+    Each increment is two landings: the leading foot (on the side of travel: right for a positive
+    angle, left for a negative one) then the trailing foot beside it, so the feet never cross and
+    end side by side. ``first_support`` must be the trailing foot.
+
+    Args:
+        x: Centre abscissa in the robot frame [m].
+        y: Centre ordinate in the robot frame [m].
+        angle_deg: Arc angle in degrees (positive: counter-clockwise seen from above).
+        first_support: Support foot at the start, the trailing foot.
+        params: Walking parameters.
+        limits: Step limits.
+        plan: Plan to continue, or None.
+
+    Raises:
+        FootstepError: If the centre is at the robot, ``first_support`` is the leading foot or
+            does not match ``plan``, or a step is infeasible.
+    """
+    radius = math.hypot(x, y)
+    if radius <= 0.0:
+        raise FootstepError(None, "arc_centered: the centre must not be at the robot (R > 0)")
+    left, right, supports, origin, yaw = _arc_start("arc_centered", plan, first_support, params)
+    angle = math.radians(angle_deg)
+    if angle == 0.0:
+        return absolute_plan(left, right, supports, params, limits)
+    lead = Side.RIGHT if angle > 0.0 else Side.LEFT
+    if first_support is lead:
+        raise FootstepError(
+            len(supports) - 1,
+            f"arc_centered with angle_deg={angle_deg:g} moves the robot to its {lead.value}, so "
+            f"the {lead.value} foot leads and the first support must be the {lead.other.value} "
+            f"(trailing) foot, not the {lead.value} one"
+            + (" (call last_support first)" if plan is not None else ""),
+        )
+    centre = origin + rotation_2d(yaw) @ np.array([x, y])
+    polar = math.atan2(origin[1] - centre[1], origin[0] - centre[0])
+    heading = yaw + math.remainder(polar + math.pi - yaw, 2 * math.pi)
+    landings = []
+    for rotation in _arc_angles(angle, radius, params.max_arc_step):
+        frame = _circle_frame(centre, radius, polar, heading, rotation)
+        landings += [_foot_in(frame, side, params.feet_spacing) for side in (lead, lead.other)]
+    return absolute_plan(left, right, supports + tuple(landings), params, limits)
