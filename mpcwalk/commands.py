@@ -34,7 +34,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
-from typing import Union
 
 from .errors import CommandError, ParameterError
 from .footsteps import FootstepPlan, Side, arc, arc_centered, last_support, stepseq
@@ -116,7 +115,8 @@ class SetParameter:
         return _COMMAND_OF_PARAMETER.get(self.name, f"SetParameter({self.name})")
 
 
-Command = Union[StepSeq, Arc, ArcCentered, LastSupport, Finish, SetParameter]
+#: Any parsed command.
+Command = StepSeq | Arc | ArcCentered | LastSupport | Finish | SetParameter
 
 _FOOT_CODES = {1.0: Side.LEFT, -1.0: Side.RIGHT}
 
@@ -148,7 +148,8 @@ def _parse_stepseq(command: str, tokens: list[str]) -> StepSeq:
         raise CommandError(
             command, f"expects groups of 3 numbers (dx dy dtheta_deg), got {len(values)} number(s)"
         )
-    return StepSeq(tuple((values[i], values[i + 1], values[i + 2]) for i in range(0, len(values), 3)))
+    triples = (tuple(values[i : i + 3]) for i in range(0, len(values), 3))
+    return StepSeq(tuple(triples))  # type: ignore[arg-type]
 
 
 def _parse_arc(command: str, tokens: list[str]) -> Arc | ArcCentered:
@@ -159,7 +160,10 @@ def _parse_arc(command: str, tokens: list[str]) -> Arc | ArcCentered:
     return kind(x, y, angle_deg, _FOOT_CODES[foot])
 
 
-def _parse_no_argument(kind: type[LastSupport] | type[Finish]) -> Callable[[str, list[str]], Command]:
+_Parser = Callable[[str, list[str]], "Command"]
+
+
+def _parse_no_argument(kind: type[LastSupport] | type[Finish]) -> _Parser:
     def parse(command: str, tokens: list[str]) -> Command:
         _expect(command, tokens, 0, "none")
         return kind()
@@ -173,7 +177,7 @@ def _parse_parameter(command: str, tokens: list[str]) -> SetParameter:
     return SetParameter(name, to_si(value))
 
 
-_PARSERS: dict[str, Callable[[str, list[str]], Command]] = {
+_PARSERS: dict[str, _Parser] = {
     ":stepseq": _parse_stepseq,
     ":arc": _parse_arc,
     ":arccentered": _parse_arc,
@@ -312,7 +316,10 @@ def _apply_parameter(session: CommandSession, command: SetParameter) -> CommandS
     try:
         params = replace(session.params, **{command.name: command.value})
     except ParameterError as error:
-        raise CommandError(command.command, str(error)) from error
+        reason = str(error)
+        if command.name == "landing_angle":
+            reason += f" (:omega is in degrees: {math.degrees(command.value):.4g} deg given)"
+        raise CommandError(command.command, reason) from error
     return replace(session, params=params)
 
 

@@ -193,73 +193,52 @@ _DEFAULT_LIMITS = FeasibilityLimits()
 _TOLERANCE = 1e-9
 
 
-def _lateral_range(side: Side, limits: FeasibilityLimits) -> str:
-    if side is Side.LEFT:
-        return f"{limits.min_width:g} m <= dy <= {limits.max_width:g} m"
-    return f"{-limits.max_width:g} m <= dy <= {-limits.min_width:g} m"
-
-
-def _lateral_problem(
-    dy: float, side: Side, reference: str, limits: FeasibilityLimits, check_width: bool = True
-) -> str | None:
-    """Why ``dy`` [m] puts a ``side`` foot on the wrong side of, or too far from, a reference."""
-    lateral = side.sign * dy
-    need = f"a {side.value} step needs {_lateral_range(side, limits)}"
-    toward = "left" if side is Side.LEFT else "right"
-    if lateral <= 0.0:
-        where = (
-            f"{abs(dy):.4g} m to the {side.other.value.upper()} of" if dy != 0.0 else "in line with"
-        )
-        return (
-            f"the {side.value} foot would land {where} the {reference} (feet crossing: both "
-            f"feet on the same side); {need}"
-        )
-    if lateral < limits.min_width - _TOLERANCE:
-        return (
-            f"the {side.value} foot would land only {lateral:.4g} m to the {toward} of the "
-            f"{reference} (feet too close); {need}"
-        )
-    if check_width and lateral > limits.max_width + _TOLERANCE:
-        return (
-            f"the {side.value} foot would land {lateral:.4g} m to the {toward} of the "
-            f"{reference} (step too wide); {need}"
-        )
-    return None
-
-
 def _step_problem(
-    step: Footstep, previous: Footstep, params: WalkingParameters, limits: FeasibilityLimits
+    step: Footstep,
+    previous: Footstep,
+    params: WalkingParameters,
+    limits: FeasibilityLimits,
+    standing: bool = False,
 ) -> str | None:
-    """Why landing ``step`` after support ``previous`` is infeasible, or None if it is feasible."""
+    """Why ``step`` after ``previous`` is infeasible, or None if it is feasible.
+
+    With ``standing``, only the crossing and the overlap of the two standing feet are checked.
+    """
     dx, dy, dyaw = step.in_frame_of(previous)
-    reference = f"{previous.side.value} support"
-    problem = _lateral_problem(dy, step.side, reference, limits)
-    if problem is not None:
-        return problem
+    side, lateral = step.side, step.side.sign * dy
+    foot = f"the {side.value} foot {'stands' if standing else 'would land'}"
+    ref = f"the {previous.side.value} {'foot' if standing else 'support'}"
+    low, high = sorted((side.sign * limits.min_width, side.sign * limits.max_width))
+    need = f"a {side.value} step needs {low:g} m <= dy <= {high:g} m"
+    if standing:
+        need = f"the right foot must stand at least {limits.min_width:g} m right of the left foot"
+    if lateral <= 0.0:
+        where = f"{abs(dy):.4g} m to the {side.other.value.upper()} of" if dy else "in line with"
+        return f"{foot} {where} {ref} (feet crossing: both feet on the same side); {need}"
+    if lateral < limits.min_width - _TOLERANCE:
+        return f"{foot} only {lateral:.4g} m to the {side.value} of {ref} (too close); {need}"
+    length, width = params.foot_length, params.foot_width
+    overlap = limits.check_overlap and polygons_overlap(
+        step.sole(length, width), previous.sole(length, width)
+    )
+    if standing:
+        return "the standing feet overlap; move them further apart" if overlap else None
     allowed_dx = f"dx must be in [{-limits.max_backward:g}, {limits.max_forward:g}] m"
+    if lateral > limits.max_width + _TOLERANCE:
+        return f"{foot} {lateral:.4g} m to the {side.value} of {ref} (step too wide); {need}"
     if dx > limits.max_forward + _TOLERANCE:
-        return (
-            f"the {step.side.value} foot would land {dx:.4g} m ahead of the {reference} "
-            f"(step too long); {allowed_dx}"
-        )
+        return f"{foot} {dx:.4g} m ahead of {ref} (step too long); {allowed_dx}"
     if dx < -limits.max_backward - _TOLERANCE:
-        return (
-            f"the {step.side.value} foot would land {-dx:.4g} m behind the {reference} "
-            f"(backward step too long); {allowed_dx}"
-        )
+        return f"{foot} {-dx:.4g} m behind {ref} (backward step too long); {allowed_dx}"
     if abs(dyaw) > limits.max_rotation + _TOLERANCE:
         return (
-            f"the {step.side.value} foot would turn by {math.degrees(dyaw):.4g} deg relative to "
-            f"the {reference} (too much rotation); |dtheta| must be <= "
-            f"{math.degrees(limits.max_rotation):.4g} deg"
+            f"the {side.value} foot would turn by {math.degrees(dyaw):.4g} deg from {ref} "
+            f"(too much rotation); |dtheta| must be <= {math.degrees(limits.max_rotation):.4g} deg"
         )
-    if limits.check_overlap and polygons_overlap(
-        step.sole(params.foot_length, params.foot_width),
-        previous.sole(params.foot_length, params.foot_width),
-    ):
+    if overlap:
         return (
-            f"the {step.side.value} sole would overlap the {reference} sole (dx={dx:.4g} m, "
-            f"dy={dy:.4g} m, dtheta={math.degrees(dyaw):.4g} deg); widen |dy| or turn less"
+            f"the {side.value} sole would overlap {ref} sole (dx={dx:.4g} m, dy={dy:.4g} m, "
+            f"dtheta={math.degrees(dyaw):.4g} deg); widen |dy| or turn less"
         )
     return None
 
@@ -287,13 +266,7 @@ def check_feasibility(
     """
     if not limits.enabled:
         return
-    _, dy, _ = plan.right_start.in_frame_of(plan.left_start)
-    problem = _lateral_problem(dy, Side.RIGHT, "left foot (standing feet)", limits, False)
-    if problem is None and limits.check_overlap and polygons_overlap(
-        plan.left_start.sole(params.foot_length, params.foot_width),
-        plan.right_start.sole(params.foot_length, params.foot_width),
-    ):
-        problem = "the standing feet overlap; move them further apart"
+    problem = _step_problem(plan.right_start, plan.left_start, params, limits, standing=True)
     if problem is not None:
         raise FootstepError(0, problem)
     for index in range(1, len(plan.supports)):
@@ -341,9 +314,6 @@ def stepseq(
         limits: Step limits.
         plan: Plan to continue, or None to start from the standing robot.
 
-    Returns:
-        The new plan.
-
     Raises:
         FootstepError: If a triple is malformed, the first ``dy`` is 0, or a step is infeasible.
     """
@@ -351,21 +321,17 @@ def stepseq(
     for step in steps:
         values = tuple(float(v) for v in step)
         if len(values) != 3 or not all(math.isfinite(v) for v in values):
-            raise FootstepError(
-                len(supports), f"a step is three finite numbers (dx dy dtheta_deg), got {step}"
-            )
+            raise FootstepError(len(supports), f"a step is three finite numbers, got {tuple(step)}")
         dx, dy, dtheta = values[0], values[1], math.radians(values[2])
-        if not supports:
-            if dy == 0.0:
-                raise FootstepError(
-                    0, "the first step needs dy != 0: its sign picks the first support foot "
-                    "(dy > 0 left, dy < 0 right), e.g. 0 0.095 0"
-                )
-            side = Side.LEFT if dy > 0.0 else Side.RIGHT
-            supports.append(Footstep(dx, dy, dtheta, side))
+        if supports:
+            supports.append(supports[-1].relative(dx, dy, dtheta, supports[-1].side.other))
+        elif dy == 0.0:
+            raise FootstepError(
+                0, "the first step needs dy != 0: its sign picks the first support foot "
+                "(dy > 0 left, dy < 0 right), e.g. 0 0.095 0"
+            )
         else:
-            previous = supports[-1]
-            supports.append(previous.relative(dx, dy, dtheta, previous.side.other))
+            supports.append(Footstep(dx, dy, dtheta, Side.LEFT if dy > 0.0 else Side.RIGHT))
     if not supports:
         raise FootstepError(None, "stepseq needs at least one step (dx dy dtheta_deg)")
     if plan is None:
@@ -390,8 +356,7 @@ def last_support(
     last = plan.supports[-1]
     swing = last.side.other
     target = last.relative(0.0, swing.sign * params.feet_spacing, 0.0, swing)
-    left, right = plan.final_feet()
-    current = left if swing is Side.LEFT else right
+    current = plan.final_feet()[0 if swing is Side.LEFT else 1]
     if np.allclose(current.in_frame_of(last), target.in_frame_of(last), atol=_TOLERANCE):
         return plan
     supports = plan.supports + (target,)
@@ -400,44 +365,55 @@ def last_support(
 
 def _arc_angles(angle: float, radius: float, max_arc_step: float) -> list[float]:
     """Signed arc angles [rad] of the successive robot frames (seed equation 1.1)."""
-    total = abs(angle)
-    theta_step = max_arc_step / radius
+    total, theta_step = abs(angle), max_arc_step / radius
     count = math.floor(total * radius / max_arc_step + _TOLERANCE)
     angles = [k * theta_step for k in range(1, count + 1)]
     if total - count * theta_step > _TOLERANCE:
         angles.append(total)
     elif angles:
-        angles[-1] = total
+        angles[-1] = total  # exact total turn despite rounding
     return [math.copysign(a, angle) for a in angles]
 
 
-def _arc_start(
-    name: str, plan: FootstepPlan | None, first_support: Side, params: WalkingParameters
-) -> tuple[Footstep, Footstep, tuple[Footstep, ...], np.ndarray, float]:
-    """Standing feet, supports so far and robot frame (position [m], heading [rad]) of an arc."""
+def _arc_frames(
+    name: str,
+    centre_in_robot: tuple[float, float],
+    rotations: Sequence[float],
+    facing: float,
+    first_support: Side,
+    params: WalkingParameters,
+    plan: FootstepPlan | None,
+) -> tuple[Footstep, Footstep, tuple[Footstep, ...], list[Footstep]]:
+    """Standing feet, supports so far, and the robot frames of an arc.
+
+    The frames (as left Footsteps) are the start frame turned by ``rotations`` [rad] about the
+    centre, with heading ``facing`` [rad] from the outward radius.
+    """
     if not isinstance(first_support, Side):
         raise FootstepError(None, f"{name}: first_support must be a Side, not {first_support!r}")
     if plan is None:
         left, right = standing_feet(feet_spacing=params.feet_spacing)
-        return left, right, (left if first_support is Side.LEFT else right,), np.zeros(2), 0.0
-    last = plan.supports[-1]
-    if first_support is not last.side:
-        raise FootstepError(
-            len(plan.supports) - 1,
-            f"{name} continues from the plan's last support, the {last.side.value} foot, so "
-            f"first_support must be {last.side.name}, not {first_support.name}",
-        )
-    left, right = plan.final_feet()
-    origin = 0.5 * (left.position + right.position)
-    return plan.left_start, plan.right_start, plan.supports, origin, last.yaw
-
-
-def _circle_frame(
-    centre: np.ndarray, radius: float, polar: float, heading: float, rotation: float
-) -> Footstep:
-    """Robot frame rotated by ``rotation`` [rad] about ``centre`` (side is a placeholder)."""
-    x, y = centre + radius * np.array([math.cos(polar + rotation), math.sin(polar + rotation)])
-    return Footstep(float(x), float(y), heading + rotation, Side.LEFT)
+        supports, origin, yaw = (left if first_support is Side.LEFT else right,), np.zeros(2), 0.0
+    else:
+        last = plan.supports[-1]
+        if first_support is not last.side:
+            raise FootstepError(
+                len(plan.supports) - 1,
+                f"{name} continues from the plan's last support, the {last.side.value} foot, so "
+                f"first_support must be {last.side.name}, not {first_support.name}",
+            )
+        left, right, supports = plan.left_start, plan.right_start, plan.supports
+        feet = plan.final_feet()
+        origin, yaw = 0.5 * (feet[0].position + feet[1].position), last.yaw
+    centre = origin + rotation_2d(yaw) @ np.asarray(centre_in_robot, dtype=float)
+    radius = float(np.linalg.norm(origin - centre))
+    polar = math.atan2(origin[1] - centre[1], origin[0] - centre[0])
+    heading = yaw + math.remainder(polar + facing - yaw, 2 * math.pi)  # continuous yaw
+    frames = []
+    for rotation in rotations:
+        x, y = centre + radius * np.array([math.cos(polar + rotation), math.sin(polar + rotation)])
+        frames.append(Footstep(float(x), float(y), heading + rotation, Side.LEFT))
+    return left, right, supports, frames
 
 
 def _foot_in(frame: Footstep, side: Side, feet_spacing: float) -> Footstep:
@@ -465,11 +441,11 @@ def arc(
         R = \sqrt{x^2 + y^2}, \quad n = \lfloor |\theta| R / \mathrm{StepMax} \rfloor, \quad
         \theta_s = \mathrm{StepMax} / R, \quad \theta_l = |\theta| - n \theta_s
 
-    The robot frame turns about ``c`` by ``s \phi_k`` with ``\phi_k = k \theta_s`` (and a last
-    ``\phi = \theta`` if ``\theta_l > 0``), ``s = +1`` (counter-clockwise) when the centre is on
-    the left (``y > 0``), ``-1`` when it is on the right; a negative angle walks backwards. With
-    ``\alpha_0`` the polar angle of the robot about ``c``, frame ``k`` and the foot of side
-    ``\sigma`` (``+1`` left, ``-1`` right, spacing ``\Delta``) are
+    Robot frame ``k`` is the start frame turned about ``c`` by ``s \phi_k``, with ``\phi_k = k
+    \theta_s`` for ``k <= n`` and a last ``\phi = \theta`` if ``\theta_l > 0``; ``s = +1``
+    (counter-clockwise) when the centre is on the left (``y > 0``), ``-1`` on the right; a
+    negative angle walks backwards. With ``\alpha_0`` the polar angle of the robot about ``c``,
+    frame ``k`` and the foot of side ``\sigma`` (``+1`` left, ``-1`` right) are
 
     .. math::
 
@@ -478,12 +454,13 @@ def arc(
         f_k = p_k + \sigma \frac{\Delta}{2} \begin{bmatrix} -\sin\psi_k \\ \cos\psi_k
         \end{bmatrix}
 
-    so the foot on the centre's side lies on the circle ``R - \Delta/2`` and the other on
-    ``R + \Delta/2``, both heading along the tangent. For ``x = 0`` and ``y = sR`` this is
-    ``f_k = (r \sin\phi_k, s(R - r \cos\phi_k))`` with ``r = R - s\sigma\Delta/2`` (the seed's
-    printed formula garbles it). Landing ``k`` is the foot of alternating side, the swing foot
-    (opposite ``first_support``) first. If ``x != 0`` the start heading is not tangent and the
-    first landing turns onto the tangent. Finish with :func:`last_support`.
+    (``\Delta`` = ``feet_spacing``): the foot on the centre's side lies on the circle ``R -
+    \Delta/2``, the other on ``R + \Delta/2``, both heading along the tangent. For ``x = 0``,
+    ``y = sR`` this reads ``f_k = (r \sin\phi_k,\ s(R - r\cos\phi_k))``, ``\psi_k = s\phi_k``,
+    with ``r = R - s\sigma\Delta/2`` (the seed's printed formula garbles it). Landing ``k`` is
+    the foot of alternating side, the swing foot (opposite ``first_support``) first. For ``x !=
+    0`` the start heading is not tangent and the first landing turns onto the tangent. The last
+    two feet end ``\theta_s`` apart: finish with :func:`last_support`.
 
     Args:
         x: Centre abscissa in the robot frame [m].
@@ -495,8 +472,8 @@ def arc(
         plan: Plan to continue, or None.
 
     Raises:
-        FootstepError: If the centre is on the heading line or too close, ``first_support``
-            does not match ``plan``, or a step is infeasible.
+        FootstepError: If the centre is on the heading line or within half the feet spacing,
+            ``first_support`` does not match ``plan``, or a step is infeasible.
     """
     radius = math.hypot(x, y)
     if y == 0.0:
@@ -505,17 +482,14 @@ def arc(
     if radius <= params.feet_spacing / 2:
         raise FootstepError(None, f"arc: radius {radius:.4g} m must exceed half the feet spacing "
                             f"({params.feet_spacing / 2:g} m)")
-    left, right, supports, origin, yaw = _arc_start("arc", plan, first_support, params)
     turn = 1.0 if y > 0.0 else -1.0
-    centre = origin + rotation_2d(yaw) @ np.array([x, y])
-    polar = math.atan2(origin[1] - centre[1], origin[0] - centre[0])
-    heading = yaw + math.remainder(polar + turn * math.pi / 2 - yaw, 2 * math.pi)
-    side = first_support.other
-    landings = []
-    for angle in _arc_angles(math.radians(angle_deg), radius, params.max_arc_step):
-        frame = _circle_frame(centre, radius, polar, heading, turn * angle)
-        landings.append(_foot_in(frame, side, params.feet_spacing))
-        side = side.other
+    angles = _arc_angles(math.radians(angle_deg), radius, params.max_arc_step)
+    rotations = [turn * phi for phi in angles]
+    left, right, supports, frames = _arc_frames(
+        "arc", (x, y), rotations, turn * math.pi / 2, first_support, params, plan
+    )
+    sides = [first_support.other if k % 2 == 0 else first_support for k in range(len(frames))]
+    landings = [_foot_in(f, s, params.feet_spacing) for f, s in zip(frames, sides, strict=True)]
     return absolute_plan(left, right, supports + tuple(landings), params, limits)
 
 
@@ -560,12 +534,13 @@ def arc_centered(
     radius = math.hypot(x, y)
     if radius <= 0.0:
         raise FootstepError(None, "arc_centered: the centre must not be at the robot (R > 0)")
-    left, right, supports, origin, yaw = _arc_start("arc_centered", plan, first_support, params)
     angle = math.radians(angle_deg)
-    if angle == 0.0:
-        return absolute_plan(left, right, supports, params, limits)
+    rotations = _arc_angles(angle, radius, params.max_arc_step)
+    left, right, supports, frames = _arc_frames(
+        "arc_centered", (x, y), rotations, math.pi, first_support, params, plan
+    )
     lead = Side.RIGHT if angle > 0.0 else Side.LEFT
-    if first_support is lead:
+    if frames and first_support is lead:
         raise FootstepError(
             len(supports) - 1,
             f"arc_centered with angle_deg={angle_deg:g} moves the robot to its {lead.value}, so "
@@ -573,11 +548,5 @@ def arc_centered(
             f"(trailing) foot, not the {lead.value} one"
             + (" (call last_support first)" if plan is not None else ""),
         )
-    centre = origin + rotation_2d(yaw) @ np.array([x, y])
-    polar = math.atan2(origin[1] - centre[1], origin[0] - centre[0])
-    heading = yaw + math.remainder(polar + math.pi - yaw, 2 * math.pi)
-    landings = []
-    for rotation in _arc_angles(angle, radius, params.max_arc_step):
-        frame = _circle_frame(centre, radius, polar, heading, rotation)
-        landings += [_foot_in(frame, side, params.feet_spacing) for side in (lead, lead.other)]
+    landings = [_foot_in(f, s, params.feet_spacing) for f in frames for s in (lead, lead.other)]
     return absolute_plan(left, right, supports + tuple(landings), params, limits)
