@@ -51,7 +51,8 @@ def main() -> None:
         controller.run(zmp_reference(ten_step_plan()))
         walk.append(time.perf_counter() - start)
     median, p99 = percentiles(np.array(cycle))
-    print(f"preview cycle ({len(cycle)} cycles, N={n}): median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us, "
+    print(f"preview cycle ({len(cycle)} cycles, N={n}): median {median * 1e6:.1f} us, "
+          f"p99 {p99 * 1e6:.1f} us, "
           f"real-time factor {0.005 / median:.0f}")
     median, p99 = percentiles(np.array(walk))
     print(f"10-step walk ({reference.sample_count} samples, reference + preview, {args.repeat} runs): "

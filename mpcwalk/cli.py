@@ -60,7 +60,7 @@ def walking_parameters(args: argparse.Namespace) -> WalkingParameters:
 
 def footstep_plan(args: argparse.Namespace, params: WalkingParameters):
     """The footstep plan and walking parameters from ``--steps`` or ``--commands``."""
-    from .footsteps import stepseq, steps_as_triples
+    from .footsteps import steps_as_triples, stepseq
 
     if args.commands is not None:
         from .commands import run_script

@@ -136,7 +136,8 @@ class WalkingParameters:
             raise ParameterError(
                 "feet_spacing", self.feet_spacing, f"must exceed foot_width={self.foot_width} m"
             )
-        if self.initial_phase_time is not None and self.initial_phase_time < self.preview_time - DURATION_TOLERANCE:
+        too_short = self.preview_time - DURATION_TOLERANCE
+        if self.initial_phase_time is not None and self.initial_phase_time < too_short:
             raise ParameterError(
                 "initial_phase_time",
                 self.initial_phase_time,

@@ -88,7 +88,9 @@ class PreviewGains:
 
     def check_matches(self, com_height: float, sampling_period: float, preview_time: float) -> None:
         """Raise :class:`GainsFileError` unless the gains were computed for these parameters."""
-        expected = {"com_height": com_height, "sampling_period": sampling_period, "preview_time": preview_time}
+        expected = {
+            "com_height": com_height, "sampling_period": sampling_period, "preview_time": preview_time
+        }
         for name, value in expected.items():
             mine = getattr(self, name)
             if not math.isclose(mine, value, rel_tol=1e-9, abs_tol=1e-12):

@@ -1,8 +1,9 @@
 """ZMP reference, support phases and foot trajectories."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
-from dataclasses import replace
 
 from mpcwalk.errors import ParameterError
 from mpcwalk.geometry import signed_distance_inside
