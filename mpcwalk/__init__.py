@@ -6,6 +6,7 @@ The pipeline, each stage a plain value::
         -> PreviewController | QpWalkingMpc -> WalkTrajectory -> whole body (placo, pinocchio)
 """
 
+from .arcs import arc, arc_centered
 from .cart_table import CartTable, rollout
 from .commands import CommandSession, parse_command, parse_script, run_script
 from .errors import (
@@ -24,8 +25,6 @@ from .footsteps import (
     FootstepPlan,
     Side,
     absolute_plan,
-    arc,
-    arc_centered,
     check_feasibility,
     last_support,
     standing_feet,

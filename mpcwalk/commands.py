@@ -35,8 +35,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 
+from .arcs import arc, arc_centered
 from .errors import CommandError, ParameterError
-from .footsteps import FootstepPlan, Side, arc, arc_centered, last_support, stepseq
+from .footsteps import FootstepPlan, Side, last_support, stepseq
 from .params import FeasibilityLimits, WalkingParameters
 
 

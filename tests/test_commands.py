@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+from mpcwalk.arcs import arc, arc_centered
 from mpcwalk.commands import (
     KNOWN_COMMANDS,
     Arc,
@@ -21,7 +22,7 @@ from mpcwalk.commands import (
     run_script,
 )
 from mpcwalk.errors import CommandError, FootstepError, ParameterError
-from mpcwalk.footsteps import Side, arc, arc_centered, last_support, stepseq
+from mpcwalk.footsteps import Side, last_support, stepseq
 from mpcwalk.params import FeasibilityLimits, WalkingParameters
 
 CORRECTED = "0 0.095 0  0.2 -0.19 0  0.2 0.19 10  0.2 -0.19 10  0 0.19 0"

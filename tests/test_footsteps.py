@@ -12,14 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mpcwalk.arcs import arc, arc_centered
 from mpcwalk.errors import FootstepError
 from mpcwalk.footsteps import (
     Footstep,
     FootstepPlan,
     Side,
     absolute_plan,
-    arc,
-    arc_centered,
     check_feasibility,
     last_support,
     standing_feet,
