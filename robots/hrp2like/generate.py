@@ -12,8 +12,11 @@ number is written with :func:`number`, links and joints in a fixed order.
 Conventions (those of HRP-2 and of Kajita's book): x forward, y left, z up; at q = 0 the robot
 stands with straight legs and hanging arms. Leg joints are, from the waist down, hip yaw (z),
 hip roll (x), hip pitch (y), knee (y), ankle pitch (y), ankle roll (x). The three hip axes meet at
-the hip centre, ``HIP_OFFSET_Y`` to the side of the waist origin, and the two ankle axes meet at the
-ankle centre, so the closed-form leg inverse kinematics of Kajita applies exactly. A positive
+the hip centre, ``HIP_OFFSET_Y`` to the side of the waist origin; the knee sits a further
+``KNEE_OFFSET_Y`` outwards along the pitch axis (as on HRP-2, so the feet are 0.095 m from the
+midline with vertical legs), and the two ankle axes meet at the ankle centre. The closed-form leg
+inverse kinematics of Kajita, with the lateral offset of the seed's section 2.1, applies exactly.
+A positive
 pitch moves a limb backwards, a positive knee angle bends the knee, a positive roll of a left limb
 moves it outwards (to +y).
 
@@ -35,6 +38,7 @@ THIGH_LENGTH = 0.30  # hip centre to knee [m]
 SHANK_LENGTH = 0.30  # knee to ankle centre [m]
 ANKLE_HEIGHT = 0.105  # ankle centre above the sole [m]
 HIP_OFFSET_Y = 0.06  # hip centre to the side of the waist origin [m]
+KNEE_OFFSET_Y = 0.035  # knee (and leg plane) outward of the hip centre, along the pitch axis [m]
 FOOT_LENGTH = 0.23  # sole size along x [m] (HRP-2: 0.229)
 FOOT_WIDTH = 0.14  # sole size along y [m] (HRP-2: 0.138)
 CHEST_POSITION = (0.032, 0.0, 0.35)  # chest joints in the waist frame [m]
@@ -68,6 +72,7 @@ class Shape:
     length: float = 0.0
     axis: str = "z"
     material: str = "grey"
+    collision: bool = False
 
     def inertia(self, mass: float) -> np.ndarray:
         """Rotational inertia [kg m^2] of a solid of this shape about its centre, link axes."""
@@ -136,14 +141,15 @@ class Robot:
 X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
 
 
-def cylinder(xyz, radius, length, axis="z", material="grey") -> Shape:
+def cylinder(xyz, radius, length, axis="z", material="grey", collision=False) -> Shape:
     """Cylinder shape."""
-    return Shape(xyz=xyz, radius=radius, length=length, axis=axis, material=material)
+    return Shape(xyz=xyz, radius=radius, length=length, axis=axis, material=material,
+                 collision=collision)
 
 
-def box(xyz, size, material="grey") -> Shape:
+def box(xyz, size, material="grey", collision=False) -> Shape:
     """Box shape."""
-    return Shape(xyz=xyz, size=size, material=material)
+    return Shape(xyz=xyz, size=size, material=material, collision=collision)
 
 
 def add_leg(robot: Robot, side: str) -> None:
@@ -155,6 +161,7 @@ def add_leg(robot: Robot, side: str) -> None:
         return (-inward, outward) if s > 0 else (-outward, inward)
 
     p = f"{side}_"
+    d = s * KNEE_OFFSET_Y
     chain = [
         # joint, parent, xyz, axis, (lower, upper), velocity, effort, link mass, shapes
         ("hip_yaw", "waist", (0.0, s * HIP_OFFSET_Y, 0.0), Z, lim(30 * DEG, 45 * DEG), 3.5, 100.0,
@@ -162,16 +169,16 @@ def add_leg(robot: Robot, side: str) -> None:
         ("hip_roll", f"{p}hip_yaw_link", (0.0, 0.0, 0.0), X, lim(28 * DEG, 35 * DEG), 3.5, 200.0,
          1.1, (cylinder((0.0, 0.0, 0.0), 0.05, 0.10, axis="x", material="dark"),)),
         ("hip_pitch", f"{p}hip_roll_link", (0.0, 0.0, 0.0), Y, (-125 * DEG, 42 * DEG), 4.0, 300.0,
-         3.8, (cylinder((0.0, 0.0, -0.13), 0.06, 0.26, material="white"),
-               cylinder((0.0, 0.0, 0.0), 0.06, 0.12, axis="y", material="dark"))),
-        ("knee", f"{p}hip_pitch_link", (0.0, 0.0, -THIGH_LENGTH), Y, (-2 * DEG, 150 * DEG), 4.0,
-         300.0, 2.3, (cylinder((0.0, 0.0, -0.13), 0.05, 0.26, material="white"),
+         3.8, (cylinder((0.0, d, -0.15), 0.06, 0.26, material="white", collision=True),
+               cylinder((0.0, d / 2, 0.0), 0.055, 0.10, axis="y", material="dark"))),
+        ("knee", f"{p}hip_pitch_link", (0.0, d, -THIGH_LENGTH), Y, (-2 * DEG, 150 * DEG), 4.0,
+         300.0, 2.3, (cylinder((0.0, 0.0, -0.15), 0.05, 0.24, material="white", collision=True),
                       cylinder((0.0, 0.0, 0.0), 0.055, 0.11, axis="y", material="dark"))),
         ("ankle_pitch", f"{p}knee_link", (0.0, 0.0, -SHANK_LENGTH), Y, (-75 * DEG, 42 * DEG), 4.0,
          200.0, 0.4, (cylinder((0.0, 0.0, 0.0), 0.04, 0.09, axis="y", material="dark"),)),
         ("ankle_roll", f"{p}ankle_pitch_link", (0.0, 0.0, 0.0), X, lim(20 * DEG, 35 * DEG), 4.0,
          150.0, 1.4, (box((0.0, 0.0, -ANKLE_HEIGHT + 0.015), (FOOT_LENGTH, FOOT_WIDTH, 0.03),
-                          material="white"),
+                          material="white", collision=True),
                       box((0.0, 0.0, -0.045), (0.09, 0.08, 0.06), material="dark"))),
     ]
     for name, parent, xyz, axis, (lower, upper), velocity, effort, mass, shapes in chain:
@@ -198,21 +205,24 @@ def add_arm(robot: Robot, side: str) -> None:
         ("shoulder_roll", f"{p}shoulder_pitch_link", (0.0, 0.0, 0.0), X, lim(10 * DEG, 95 * DEG),
          4.0, 80.0, 0.6, (cylinder((0.0, 0.0, 0.0), 0.045, 0.09, axis="x", material="dark"),)),
         ("shoulder_yaw", f"{p}shoulder_roll_link", (0.0, 0.0, 0.0), Z, (-90 * DEG, 90 * DEG), 4.0,
-         50.0, 1.6, (cylinder((0.0, 0.0, -0.125), 0.045, 0.21, material="white"),)),
+         50.0, 1.6, (cylinder((0.0, 0.0, -0.125), 0.045, 0.21, material="white",
+                               collision=True),)),
         ("elbow", f"{p}shoulder_yaw_link", (0.0, 0.0, -UPPER_ARM_LENGTH), Y, (-135 * DEG, 0.0),
-         4.0, 50.0, 1.0, (cylinder((0.0, 0.0, -0.12), 0.04, 0.20, material="white"),
+         4.0, 50.0, 1.0, (cylinder((0.0, 0.0, -0.12), 0.04, 0.20, material="white",
+                                   collision=True),
                           cylinder((0.0, 0.0, 0.0), 0.045, 0.08, axis="y", material="dark"))),
         ("wrist_yaw", f"{p}elbow_link", (0.0, 0.0, -FOREARM_LENGTH), Z, (-90 * DEG, 90 * DEG),
          4.0, 20.0, 0.3, (cylinder((0.0, 0.0, 0.0), 0.035, 0.05, material="dark"),)),
         ("wrist_pitch", f"{p}wrist_yaw_link", (0.0, 0.0, 0.0), Y, (-90 * DEG, 90 * DEG), 4.0,
-         20.0, 0.4, (box((0.0, 0.0, -0.06), (0.05, 0.08, 0.10), material="white"),)),
+         20.0, 0.4, (box((0.0, 0.0, -0.06), (0.05, 0.08, 0.10), material="white",
+                         collision=True),)),
     ]
     for name, parent, xyz, axis, (lower, upper), velocity, effort, mass, shapes in chain:
         robot.add(Joint(f"{p}{name}", parent, f"{p}{name}_link", xyz, axis, lower, upper,
                         velocity, effort),
                   Link(f"{p}{name}_link", mass, shapes))
     robot.add(Joint(f"{p}gripper", f"{p}wrist_pitch_link", f"{p}gripper_link",
-                    (0.03, 0.0, -0.07), Y, -60 * DEG, 10 * DEG, 2.0, 10.0),
+                    (0.03, 0.0, -0.07), Y, -30 * DEG, 60 * DEG, 2.0, 10.0),
               Link(f"{p}gripper_link", 0.2,
                    (box((0.0, 0.0, -0.04), (0.02, 0.03, 0.08), material="dark"),)))
     robot.add(Joint(f"{p}hand_fixed", f"{p}wrist_pitch_link", f"{p}hand",
@@ -234,16 +244,18 @@ def build() -> Robot:
                                                     material="dark"),)))
     robot.add(Joint("chest_pitch", "chest_yaw_link", "trunk", (0.0, 0.0, 0.0), Y,
                     -5 * DEG, 60 * DEG, 3.0, 300.0),
-              Link("trunk", 16.9, (box((-0.02, 0.0, 0.16), (0.26, 0.36, 0.30), material="white"),
+              Link("trunk", 16.9, (box((-0.02, 0.0, 0.16), (0.26, 0.36, 0.30), material="white",
+                                       collision=True),
                                    box((-0.19, 0.0, 0.15), (0.08, 0.28, 0.26), material="dark")),
-                   com=(-0.06, 0.0, 0.15)))
+                   com=(-0.06, 0.0, 0.165)))
     robot.add(Joint("head_yaw", "trunk", "head_yaw_link", NECK_POSITION, Z,
                     -45 * DEG, 45 * DEG, 3.0, 20.0),
               Link("head_yaw_link", 0.3, (cylinder((0.0, 0.0, 0.025), 0.035, 0.05,
                                                    material="dark"),)))
     robot.add(Joint("head_pitch", "head_yaw_link", "head", (0.0, 0.0, 0.05), Y,
                     -30 * DEG, 45 * DEG, 3.0, 20.0),
-              Link("head", 1.6, (box((0.01, 0.0, 0.085), (0.16, 0.16, 0.17), material="white"),
+              Link("head", 1.6, (box((0.01, 0.0, 0.085), (0.16, 0.16, 0.17), material="white",
+                                     collision=True),
                                  box((0.09, 0.0, 0.09), (0.01, 0.12, 0.05), material="dark"))))
     add_arm(robot, "left")
     add_arm(robot, "right")
@@ -278,7 +290,7 @@ def urdf(robot: Robot) -> str:
             origin = f'<origin xyz="{vector(shape.xyz)}" rpy="{vector(shape.rpy())}"/>'
             out.append(f"    <visual>{origin}{shape.geometry_xml()}"
                        f'<material name="{shape.material}"/></visual>')
-        for shape in link.shapes:
+        for shape in (shape for shape in link.shapes if shape.collision):
             origin = f'<origin xyz="{vector(shape.xyz)}" rpy="{vector(shape.rpy())}"/>'
             out.append(f"    <collision>{origin}{shape.geometry_xml()}</collision>")
         out.append("  </link>")

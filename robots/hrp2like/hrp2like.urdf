@@ -12,8 +12,6 @@
     </inertial>
     <visual><origin xyz="0 0 0.05" rpy="0 0 0"/><geometry><box size="0.18 0.24 0.12"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0 0 0.22" rpy="0 0 0"/><geometry><box size="0.14 0.16 0.22"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0.05" rpy="0 0 0"/><geometry><box size="0.18 0.24 0.12"/></geometry></collision>
-    <collision><origin xyz="0 0 0.22" rpy="0 0 0"/><geometry><box size="0.14 0.16 0.22"/></geometry></collision>
   </link>
   <link name="left_hip_yaw_link">
     <inertial>
@@ -22,7 +20,6 @@
       <inertia ixx="0.000725625" ixy="0" ixz="0" iyy="0.000725625" iyz="0" izz="0.00091125"/>
     </inertial>
     <visual><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><cylinder radius="0.045" length="0.06"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><cylinder radius="0.045" length="0.06"/></geometry></collision>
   </link>
   <link name="left_hip_roll_link">
     <inertial>
@@ -31,29 +28,26 @@
       <inertia ixx="0.001375" ixy="0" ixz="0" iyy="0.0016041667" iyz="0" izz="0.0016041667"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry></collision>
   </link>
   <link name="left_hip_pitch_link">
     <inertial>
-      <origin xyz="0 0 -0.13" rpy="0 0 0"/>
+      <origin xyz="0 0.035 -0.15" rpy="0 0 0"/>
       <mass value="3.8"/>
       <inertia ixx="0.0248266667" ixy="0" ixz="0" iyy="0.0248266667" iyz="0" izz="0.00684"/>
     </inertial>
-    <visual><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry><material name="white"/></visual>
-    <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.06" length="0.12"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry></collision>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.06" length="0.12"/></geometry></collision>
+    <visual><origin xyz="0 0.035 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry><material name="white"/></visual>
+    <visual><origin xyz="0 0.0175 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.055" length="0.1"/></geometry><material name="dark"/></visual>
+    <collision><origin xyz="0 0.035 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry></collision>
   </link>
   <link name="left_knee_link">
     <inertial>
-      <origin xyz="0 0 -0.13" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
       <mass value="2.3"/>
-      <inertia ixx="0.0143941667" ixy="0" ixz="0" iyy="0.0143941667" iyz="0" izz="0.002875"/>
+      <inertia ixx="0.0124775" ixy="0" ixz="0" iyy="0.0124775" iyz="0" izz="0.002875"/>
     </inertial>
-    <visual><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.26"/></geometry><material name="white"/></visual>
+    <visual><origin xyz="0 0 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.24"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.055" length="0.11"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.26"/></geometry></collision>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.055" length="0.11"/></geometry></collision>
+    <collision><origin xyz="0 0 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.24"/></geometry></collision>
   </link>
   <link name="left_ankle_pitch_link">
     <inertial>
@@ -62,7 +56,6 @@
       <inertia ixx="0.00043" ixy="0" ixz="0" iyy="0.00032" iyz="0" izz="0.00043"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.04" length="0.09"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.04" length="0.09"/></geometry></collision>
   </link>
   <link name="left_ankle_roll_link">
     <inertial>
@@ -73,7 +66,6 @@
     <visual><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><box size="0.23 0.14 0.03"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0 0 -0.045" rpy="0 0 0"/><geometry><box size="0.09 0.08 0.06"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><box size="0.23 0.14 0.03"/></geometry></collision>
-    <collision><origin xyz="0 0 -0.045" rpy="0 0 0"/><geometry><box size="0.09 0.08 0.06"/></geometry></collision>
   </link>
   <link name="left_foot"/>
   <link name="right_hip_yaw_link">
@@ -83,7 +75,6 @@
       <inertia ixx="0.000725625" ixy="0" ixz="0" iyy="0.000725625" iyz="0" izz="0.00091125"/>
     </inertial>
     <visual><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><cylinder radius="0.045" length="0.06"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><cylinder radius="0.045" length="0.06"/></geometry></collision>
   </link>
   <link name="right_hip_roll_link">
     <inertial>
@@ -92,29 +83,26 @@
       <inertia ixx="0.001375" ixy="0" ixz="0" iyy="0.0016041667" iyz="0" izz="0.0016041667"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry></collision>
   </link>
   <link name="right_hip_pitch_link">
     <inertial>
-      <origin xyz="0 0 -0.13" rpy="0 0 0"/>
+      <origin xyz="0 -0.035 -0.15" rpy="0 0 0"/>
       <mass value="3.8"/>
       <inertia ixx="0.0248266667" ixy="0" ixz="0" iyy="0.0248266667" iyz="0" izz="0.00684"/>
     </inertial>
-    <visual><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry><material name="white"/></visual>
-    <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.06" length="0.12"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry></collision>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.06" length="0.12"/></geometry></collision>
+    <visual><origin xyz="0 -0.035 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry><material name="white"/></visual>
+    <visual><origin xyz="0 -0.0175 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.055" length="0.1"/></geometry><material name="dark"/></visual>
+    <collision><origin xyz="0 -0.035 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.06" length="0.26"/></geometry></collision>
   </link>
   <link name="right_knee_link">
     <inertial>
-      <origin xyz="0 0 -0.13" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
       <mass value="2.3"/>
-      <inertia ixx="0.0143941667" ixy="0" ixz="0" iyy="0.0143941667" iyz="0" izz="0.002875"/>
+      <inertia ixx="0.0124775" ixy="0" ixz="0" iyy="0.0124775" iyz="0" izz="0.002875"/>
     </inertial>
-    <visual><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.26"/></geometry><material name="white"/></visual>
+    <visual><origin xyz="0 0 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.24"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.055" length="0.11"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 -0.13" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.26"/></geometry></collision>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.055" length="0.11"/></geometry></collision>
+    <collision><origin xyz="0 0 -0.15" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.24"/></geometry></collision>
   </link>
   <link name="right_ankle_pitch_link">
     <inertial>
@@ -123,7 +111,6 @@
       <inertia ixx="0.00043" ixy="0" ixz="0" iyy="0.00032" iyz="0" izz="0.00043"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.04" length="0.09"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.04" length="0.09"/></geometry></collision>
   </link>
   <link name="right_ankle_roll_link">
     <inertial>
@@ -134,7 +121,6 @@
     <visual><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><box size="0.23 0.14 0.03"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0 0 -0.045" rpy="0 0 0"/><geometry><box size="0.09 0.08 0.06"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><box size="0.23 0.14 0.03"/></geometry></collision>
-    <collision><origin xyz="0 0 -0.045" rpy="0 0 0"/><geometry><box size="0.09 0.08 0.06"/></geometry></collision>
   </link>
   <link name="right_foot"/>
   <link name="chest_yaw_link">
@@ -144,18 +130,16 @@
       <inertia ixx="0.0013583333" ixy="0" ixz="0" iyy="0.0013583333" iyz="0" izz="0.00245"/>
     </inertial>
     <visual><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><cylinder radius="0.07" length="0.04"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><cylinder radius="0.07" length="0.04"/></geometry></collision>
   </link>
   <link name="trunk">
     <inertial>
-      <origin xyz="-0.06 0 0.15" rpy="0 0 0"/>
+      <origin xyz="-0.06 0 0.165" rpy="0 0 0"/>
       <mass value="16.9"/>
       <inertia ixx="0.30927" ixy="0" ixz="0" iyy="0.2219533333" iyz="0" izz="0.2777233333"/>
     </inertial>
     <visual><origin xyz="-0.02 0 0.16" rpy="0 0 0"/><geometry><box size="0.26 0.36 0.3"/></geometry><material name="white"/></visual>
     <visual><origin xyz="-0.19 0 0.15" rpy="0 0 0"/><geometry><box size="0.08 0.28 0.26"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="-0.02 0 0.16" rpy="0 0 0"/><geometry><box size="0.26 0.36 0.3"/></geometry></collision>
-    <collision><origin xyz="-0.19 0 0.15" rpy="0 0 0"/><geometry><box size="0.08 0.28 0.26"/></geometry></collision>
   </link>
   <link name="head_yaw_link">
     <inertial>
@@ -164,7 +148,6 @@
       <inertia ixx="0.000154375" ixy="0" ixz="0" iyy="0.000154375" iyz="0" izz="0.00018375"/>
     </inertial>
     <visual><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><cylinder radius="0.035" length="0.05"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><cylinder radius="0.035" length="0.05"/></geometry></collision>
   </link>
   <link name="head">
     <inertial>
@@ -175,7 +158,6 @@
     <visual><origin xyz="0.01 0 0.085" rpy="0 0 0"/><geometry><box size="0.16 0.16 0.17"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0.09 0 0.09" rpy="0 0 0"/><geometry><box size="0.01 0.12 0.05"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0.01 0 0.085" rpy="0 0 0"/><geometry><box size="0.16 0.16 0.17"/></geometry></collision>
-    <collision><origin xyz="0.09 0 0.09" rpy="0 0 0"/><geometry><box size="0.01 0.12 0.05"/></geometry></collision>
   </link>
   <link name="left_shoulder_pitch_link">
     <inertial>
@@ -184,7 +166,6 @@
       <inertia ixx="0.0011666667" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.0011666667"/>
     </inertial>
     <visual><origin xyz="0 -0.02 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 -0.02 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry></collision>
   </link>
   <link name="left_shoulder_roll_link">
     <inertial>
@@ -193,7 +174,6 @@
       <inertia ixx="0.0006075" ixy="0" ixz="0" iyy="0.00070875" iyz="0" izz="0.00070875"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.045" length="0.09"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.045" length="0.09"/></geometry></collision>
   </link>
   <link name="left_shoulder_yaw_link">
     <inertial>
@@ -213,7 +193,6 @@
     <visual><origin xyz="0 0 -0.12" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.2"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.045" length="0.08"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 0 -0.12" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.2"/></geometry></collision>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.045" length="0.08"/></geometry></collision>
   </link>
   <link name="left_wrist_yaw_link">
     <inertial>
@@ -222,7 +201,6 @@
       <inertia ixx="0.000154375" ixy="0" ixz="0" iyy="0.000154375" iyz="0" izz="0.00018375"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.035" length="0.05"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.035" length="0.05"/></geometry></collision>
   </link>
   <link name="left_wrist_pitch_link">
     <inertial>
@@ -240,7 +218,6 @@
       <inertia ixx="0.0001216667" ixy="0" ixz="0" iyy="0.0001133333" iyz="0" izz="2.16667e-05"/>
     </inertial>
     <visual><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.03 0.08"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.03 0.08"/></geometry></collision>
   </link>
   <link name="left_hand"/>
   <link name="right_shoulder_pitch_link">
@@ -250,7 +227,6 @@
       <inertia ixx="0.0011666667" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.0011666667"/>
     </inertial>
     <visual><origin xyz="0 0.02 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0.02 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry></collision>
   </link>
   <link name="right_shoulder_roll_link">
     <inertial>
@@ -259,7 +235,6 @@
       <inertia ixx="0.0006075" ixy="0" ixz="0" iyy="0.00070875" iyz="0" izz="0.00070875"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.045" length="0.09"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 1.570796327 0"/><geometry><cylinder radius="0.045" length="0.09"/></geometry></collision>
   </link>
   <link name="right_shoulder_yaw_link">
     <inertial>
@@ -279,7 +254,6 @@
     <visual><origin xyz="0 0 -0.12" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.2"/></geometry><material name="white"/></visual>
     <visual><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.045" length="0.08"/></geometry><material name="dark"/></visual>
     <collision><origin xyz="0 0 -0.12" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.2"/></geometry></collision>
-    <collision><origin xyz="0 0 0" rpy="1.570796327 0 0"/><geometry><cylinder radius="0.045" length="0.08"/></geometry></collision>
   </link>
   <link name="right_wrist_yaw_link">
     <inertial>
@@ -288,7 +262,6 @@
       <inertia ixx="0.000154375" ixy="0" ixz="0" iyy="0.000154375" iyz="0" izz="0.00018375"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.035" length="0.05"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.035" length="0.05"/></geometry></collision>
   </link>
   <link name="right_wrist_pitch_link">
     <inertial>
@@ -306,7 +279,6 @@
       <inertia ixx="0.0001216667" ixy="0" ixz="0" iyy="0.0001133333" iyz="0" izz="2.16667e-05"/>
     </inertial>
     <visual><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.03 0.08"/></geometry><material name="dark"/></visual>
-    <collision><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.02 0.03 0.08"/></geometry></collision>
   </link>
   <link name="right_hand"/>
   <joint name="left_hip_yaw" type="revolute">
@@ -333,7 +305,7 @@
   <joint name="left_knee" type="revolute">
     <parent link="left_hip_pitch_link"/>
     <child link="left_knee_link"/>
-    <origin xyz="0 0 -0.3" rpy="0 0 0"/>
+    <origin xyz="0 0.035 -0.3" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.034906585" upper="2.617993878" velocity="4" effort="300"/>
   </joint>
@@ -380,7 +352,7 @@
   <joint name="right_knee" type="revolute">
     <parent link="right_hip_pitch_link"/>
     <child link="right_knee_link"/>
-    <origin xyz="0 0 -0.3" rpy="0 0 0"/>
+    <origin xyz="0 -0.035 -0.3" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.034906585" upper="2.617993878" velocity="4" effort="300"/>
   </joint>
@@ -478,7 +450,7 @@
     <child link="left_gripper_link"/>
     <origin xyz="0.03 0 -0.07" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.047197551" upper="0.1745329252" velocity="2" effort="10"/>
+    <limit lower="-0.5235987756" upper="1.047197551" velocity="2" effort="10"/>
   </joint>
   <joint name="left_hand_fixed" type="fixed">
     <parent link="left_wrist_pitch_link"/>
@@ -532,7 +504,7 @@
     <child link="right_gripper_link"/>
     <origin xyz="0.03 0 -0.07" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.047197551" upper="0.1745329252" velocity="2" effort="10"/>
+    <limit lower="-0.5235987756" upper="1.047197551" velocity="2" effort="10"/>
   </joint>
   <joint name="right_hand_fixed" type="fixed">
     <parent link="right_wrist_pitch_link"/>
