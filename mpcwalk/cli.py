@@ -124,6 +124,11 @@ def command_walk(args: argparse.Namespace) -> int:
 
     params = walking_parameters(args)
     plan, params = footstep_plan(args, params)
+    if args.whole_body:
+        from .cli_wholebody import run_wholebody
+
+        return run_wholebody(args, plan, params,
+                             lambda reference, p: generate(reference, p, args.generator, args))
     reference = zmp_reference(plan, params)
     start = time.perf_counter()
     trajectory = generate(reference, params, args.generator, args)
@@ -219,6 +224,9 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--out", type=Path, help="trajectory file (.csv or .npz)")
     walk.add_argument("--plot", type=Path, help="figure file (.png, .svg, .pdf)")
     walk.add_argument("--json", action="store_true", help="print the summary as JSON")
+    from .cli_wholebody import add_wholebody_arguments
+
+    add_wholebody_arguments(walk)
     walk.set_defaults(handler=command_walk)
 
     gains = commands.add_parser("gains", help="compute the preview-control gains")

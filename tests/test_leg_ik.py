@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin  # noqa: E402
 import pytest
 
 from mpcwalk import robots
@@ -13,8 +14,6 @@ from mpcwalk.leg_ik import (
     leg_inverse_kinematics,
     whole_legs_ik,
 )
-
-pin = pytest.importorskip("pinocchio")
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin  # noqa: E402
 import pytest
 
 from mpcwalk import robots
@@ -15,8 +16,6 @@ from mpcwalk.multibody import (
     multibody_zmp_trajectory,
 )
 from mpcwalk.params import GRAVITY
-
-pin = pytest.importorskip("pinocchio")
 
 
 @pytest.fixture(scope="module")
@@ -156,3 +155,14 @@ def test_trajectory_input_checks(hrp2like):
         finite_difference_motion(model, np.zeros((2, model.nq)), 0.005)
     with pytest.raises(ParameterError):
         finite_difference_motion(model, np.tile(pin.neutral(model), (3, 1)), 0.0)
+
+
+def test_rnea_zmp_with_fresh_data_follows_the_base(hrp2like):
+    """Regression: rnea does not update data.oMi, so the base pose must come from q."""
+    description, model, _ = hrp2like
+    q = robots.half_sitting_configuration(description, model)
+    q[:2] += [0.3, -0.1]
+    zero = np.zeros(model.nv)
+    com = pin.centerOfMass(model, model.createData(), q)
+    zmp = multibody_zmp_from_rnea(model, model.createData(), q, zero, zero)
+    np.testing.assert_allclose(zmp, com[:2], atol=1e-9)

@@ -9,12 +9,11 @@ import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin  # noqa: E402
 import pytest
 
 from mpcwalk import robots
 from mpcwalk.errors import FrameNotFound, MissingDependency, ParameterError, RobotNotFound
-
-pin = pytest.importorskip("pinocchio")
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 HRP2LIKE = REPOSITORY / "robots" / "hrp2like"
@@ -235,7 +234,7 @@ def test_no_leg_geometry_for_external_robots(loaded):
 
 @pytest.mark.parametrize("name", AVAILABLE)
 def test_placo_loads_the_model(loaded, name):
-    placo = pytest.importorskip("placo")
+    import placo
     description, model = loaded[name]
     robot = placo.HumanoidRobot("", placo.Flags.ignore_collisions, robots.placo_urdf(description))
     assert robot.model.nq == model.nq

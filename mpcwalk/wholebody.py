@@ -1,0 +1,398 @@
+"""Whole-body motion of a walk: placo's kinematics with resolved momentum (seed 2.3.4, 2.6).
+
+Every sampling period the joint configuration :math:`q` is moved by :math:`\\Delta q` solving
+
+.. math::
+
+    \\min_{\\Delta q} \\; w_c \\|S_P (J_c \\Delta q - (c^{ref} - c))\\|^2
+    + w_L \\|S_L (A_L \\Delta q / T - L^{ref})\\|^2
+    + w_t \\|e_{trunk}\\|^2 + w_u \\|e_{upper}\\|^2 + w_p \\|q_j + \\Delta q_j - q_j^{hs}\\|^2
+
+subject to the hard foot tasks :math:`J_{F_i} \\Delta q = \\log(T_{F_i}^{-1} T_{F_i}^{ref})`, the
+joint limits and :math:`|\\Delta q| \\le \\dot q_{max} T`. It is the seed's resolved momentum
+control (equations 2.36-2.39, 2.51-2.53) written as a weighted least-squares problem:
+
+- the linear momentum :math:`P = m \\dot c` with
+  :math:`P^{ref} = m (K_p (c^{ref} - c) + \\dot c^{ref})` is the CoM task (:math:`K_p = 1/T`, the
+  feed-forward being the next sample's target);
+- the angular momentum about the CoM, :math:`L = A_L \\dot q` (the angular rows of the centroidal
+  momentum matrix), has the reference :math:`L^{ref} = 0`, placo's ``CentroidalMomentumTask``;
+- the selection matrix :math:`S = [S_P; S_L]` is :attr:`WholeBodyParameters.momentum_selection`.
+
+The posture term pulls every actuated joint (never the floating base) toward half-sitting. placo
+bounds :math:`|\\Delta q|` at each of the ``iterations_per_sample`` solves; the first does nearly
+all the motion (on the seed's walk the per-sample velocities stay within the URDF limits). The
+walk modes (seed table 3.1) and the arm swing are in :mod:`mpcwalk.arm_swing`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .arm_swing import ArmSwing, UpperBodyTargets, WalkMode, com_height_offsets
+from .errors import MissingDependency, MpcwalkError, ParameterError
+from .robots import ROOT_JOINT, RobotDescription, load_model, placo_urdf
+from .trajectory import WalkTrajectory
+
+#: Momentum components, in the order of :attr:`WholeBodyParameters.momentum_selection`.
+MOMENTUM_COMPONENTS = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
+
+SIDES = ("left", "right")
+
+
+def _placo() -> Any:
+    try:
+        import placo  # noqa: PLC0415
+    except ImportError as error:  # pragma: no cover - depends on the environment
+        raise MissingDependency("placo", "wholebody") from error
+    return placo
+
+
+def _pinocchio() -> Any:
+    try:
+        import pinocchio  # noqa: PLC0415
+    except ImportError as error:  # pragma: no cover - depends on the environment
+        raise MissingDependency("pin", "wholebody") from error
+    return pinocchio
+
+
+@dataclass(frozen=True)
+class WholeBodyParameters:
+    """Weights and options of the whole-body stage (units of the cost terms in brackets).
+
+    Attributes:
+        com_weight: Weight of the CoM task [1/m^2]; ignored when ``com_hard``.
+        com_hard: Make the CoM task a hard equality (as the feet) instead of a weighted one.
+        trunk_orientation_weight: Weight of the trunk orientation task (roll = pitch = 0, yaw =
+            mean of the feet yaws) [1/rad^2].
+        waist_orientation_weight: Weight of the same orientation task on the waist (floating
+            base) [1/rad^2]; it keeps the pelvis level on robots with waist joints.
+        momentum_weight: Weight ``w_L`` of the angular momentum task [1/(N m s)^2]. placo's task
+            divides its Jacobian by the period (``A_L / T``), so the weight is tiny.
+        momentum_selection: Which of ``(Px, Py, Pz, Lx, Ly, Lz)`` are controlled (the seed's
+            selection matrix S); linear components select the CoM task axes.
+        posture_weight: Weight of the half-sitting posture task [1/rad^2].
+        upper_body_weight: Weight of the upper-body joint targets (arm swing excluded) [1/rad^2].
+        arm_swing_gain: Gain ``k`` of the arm swing heuristic (0: off), see
+            :class:`~mpcwalk.arm_swing.ArmSwing`; negative swings the arms against the legs.
+        arm_swing_weight: Weight of the hand forward-position tasks [1/m^2].
+        iterations_per_sample: placo solves per sampling period.
+        initial_iterations: Solves at the first sample, to bring half-sitting onto the walk start.
+        mode: Walk mode (seed table 3.1).
+        com_height_offsets: ``HIP_HEIGHT`` mode: CoM height offset [m] reached in each single
+            support phase (step), in order; the last one is held.
+        upper_body_waypoints: ``UPPER_BODY_WAYPOINTS`` mode: ``(time [s], {joint: angle [rad]})``
+            pairs in increasing time.
+        upper_body_hook: ``UPPER_BODY_EXTERNAL`` mode: ``hook(t [s], q) -> {joint: angle}``
+            called every sample, the seed's "other plugin".
+        joint_limits: Enforce the joint position limits.
+        velocity_limits: Enforce the joint velocity limits.
+    """
+
+    com_weight: float = 100.0
+    com_hard: bool = True
+    trunk_orientation_weight: float = 1e-2
+    waist_orientation_weight: float = 1e-2
+    momentum_weight: float = 1e-6
+    momentum_selection: tuple[bool, bool, bool, bool, bool, bool] = (True,) * 6
+    posture_weight: float = 3e-4
+    upper_body_weight: float = 1e-1
+    arm_swing_gain: float = 0.0
+    arm_swing_weight: float = 1e-1
+    iterations_per_sample: int = 2
+    initial_iterations: int = 200
+    mode: WalkMode = WalkMode.NORMAL
+    com_height_offsets: tuple[float, ...] = ()
+    upper_body_waypoints: tuple[tuple[float, Mapping[str, float]], ...] = ()
+    upper_body_hook: Callable[[float, np.ndarray], Mapping[str, float]] | None = field(
+        default=None, compare=False)
+    joint_limits: bool = True
+    velocity_limits: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("com_weight", "trunk_orientation_weight", "waist_orientation_weight",
+                     "momentum_weight", "posture_weight", "upper_body_weight", "arm_swing_weight"):
+            if not math.isfinite(getattr(self, name)) or getattr(self, name) < 0.0:
+                raise ParameterError(name, getattr(self, name), "a finite number >= 0")
+        if not math.isfinite(self.arm_swing_gain):
+            raise ParameterError("arm_swing_gain", self.arm_swing_gain, "a finite number")
+        selection = tuple(bool(s) for s in self.momentum_selection)
+        if len(selection) != 6:
+            raise ParameterError("momentum_selection", self.momentum_selection,
+                                 f"six booleans for {', '.join(MOMENTUM_COMPONENTS)}")
+        object.__setattr__(self, "momentum_selection", selection)
+        for name in ("iterations_per_sample", "initial_iterations"):
+            if int(getattr(self, name)) < 1:
+                raise ParameterError(name, getattr(self, name), "an integer >= 1")
+        if not isinstance(self.mode, WalkMode):
+            raise ParameterError("mode", self.mode, ", ".join(m.name for m in WalkMode))
+        needs = {WalkMode.HIP_HEIGHT: "com_height_offsets",
+                 WalkMode.UPPER_BODY_WAYPOINTS: "upper_body_waypoints",
+                 WalkMode.UPPER_BODY_EXTERNAL: "upper_body_hook"}
+        if self.mode in needs and not getattr(self, needs[self.mode]):
+            raise ParameterError(needs[self.mode], getattr(self, needs[self.mode]),
+                                 f"must be given in mode {self.mode.name}")
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """Joint motion of a walk, one row per sampling period, with the IK's diagnostics.
+
+    Attributes:
+        time: ``(K,)`` sample times [s].
+        q: ``(K, nq)`` configurations, pinocchio layout: base position [m], base quaternion
+            ``x y z w``, then the joints of ``joint_names`` [rad].
+        joint_names: Actuated joints in the order of ``q[:, 7:]``.
+        robot: Robot name.
+        sampling_period: Time between samples [s].
+        com_target: ``(K, 3)`` CoM target given to the IK [m], world frame.
+        foot_position_error: ``(K, 2)`` left, right sole position error [m] (solver's model).
+        foot_orientation_error: ``(K, 2)`` left, right sole orientation error [rad].
+        com_error: ``(K,)`` CoM position error [m].
+        solve_time: ``(K,)`` wall time of each IK cycle [s].
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    joint_names: tuple[str, ...]
+    robot: str
+    sampling_period: float
+    com_target: np.ndarray
+    foot_position_error: np.ndarray
+    foot_orientation_error: np.ndarray
+    com_error: np.ndarray
+    solve_time: np.ndarray = field(compare=False)
+
+    @property
+    def sample_count(self) -> int:
+        """Number of samples ``K``."""
+        return len(self.time)
+
+    def joint(self, name: str) -> np.ndarray:
+        """``(K,)`` angle of one joint [rad]."""
+        if name not in self.joint_names:
+            raise ParameterError("joint", name, "one of " + ", ".join(self.joint_names))
+        return self.q[:, 7 + self.joint_names.index(name)]
+
+
+def _pose(row: np.ndarray) -> np.ndarray:
+    """4x4 transform of a ``x, y, z, roll, pitch, yaw`` row (``R = Rz Ry Rx``)."""
+    transform = np.eye(4)
+    transform[:3, :3] = _pinocchio().rpy.rpyToMatrix(*row[3:6])
+    transform[:3, 3] = row[:3]
+    return transform
+
+
+def _heading(yaw_a: float, yaw_b: float) -> np.ndarray:
+    """Rotation about z by the mean of two yaws [rad]."""
+    yaw = math.atan2(math.sin(yaw_a) + math.sin(yaw_b), math.cos(yaw_a) + math.cos(yaw_b))
+    return _pinocchio().rpy.rpyToMatrix(0.0, 0.0, yaw)
+
+
+def _axes(selection: tuple[bool, ...]) -> str:
+    return "".join(axis for axis, chosen in zip("xyz", selection, strict=True) if chosen)
+
+
+class WholeBodyGenerator:
+    """Joint trajectories following a walk, by placo's ``KinematicsSolver``.
+
+    Args:
+        description: Robot description (frames, half-sitting posture).
+        params: Whole-body parameters.
+    """
+
+    def __init__(self, description: RobotDescription,
+                 params: WholeBodyParameters | None = None):
+        placo = _placo()
+        self.description = description
+        self.params = params or WholeBodyParameters()
+        self.model = load_model(description)
+        self.robot = placo.RobotWrapper(str(description.urdf_path.parent),
+                                        placo.Flags.ignore_collisions, self._urdf_text())
+        names = tuple(self.robot.joint_names())
+        expected = tuple(self.model.names)[2:]
+        if names != expected or self.robot.model.nq != self.model.nq:
+            raise MpcwalkError(f"placo's model of {description.name} has joints {names[:4]}... "
+                               f"but pinocchio's has {expected[:4]}...: cannot share q")
+        self.joint_names = names
+        self.frames = {role: description.frames[role] for role in
+                       ("left_foot", "right_foot", "trunk", "left_hand", "right_hand")}
+
+    def _urdf_text(self) -> str:
+        """URDF without meshes, with the sole frames of the TOML added if the URDF lacks them."""
+        robot = ElementTree.fromstring(placo_urdf(self.description))
+        links = {link.get("name") for link in robot.findall("link")}
+        for side in SIDES:
+            sole = self.description.foot_frame(side)
+            if sole in links:
+                continue
+            ElementTree.SubElement(robot, "link", name=sole)
+            joint = ElementTree.SubElement(robot, "joint", name=f"{sole}_joint", type="fixed")
+            ElementTree.SubElement(joint, "parent", link=self.description.ankle_frame(side))
+            ElementTree.SubElement(joint, "child", link=sole)
+            offset = self.description.sole_offset(side)
+            ElementTree.SubElement(joint, "origin", xyz=" ".join(map(repr, map(float, offset))))
+        return ElementTree.tostring(robot, encoding="unicode")
+
+    def half_sitting(self) -> np.ndarray:
+        """Half-sitting configuration, soles centred on the world origin."""
+        from .robots import half_sitting_configuration  # noqa: PLC0415
+
+        return half_sitting_configuration(self.description, self.model)
+
+    def standing_com_height(self) -> float:
+        """Height [m] of the CoM above the soles in half-sitting (the cart-table ``z_c``)."""
+        pin = _pinocchio()
+        return float(pin.centerOfMass(self.model, self.model.createData(), self.half_sitting())[2])
+
+    def start_configuration(self, trajectory: WalkTrajectory) -> np.ndarray:
+        """Half-sitting moved so its feet midpoint and heading are those of the walk's start."""
+        pin = _pinocchio()
+        q = self.half_sitting()
+        left, right = trajectory.left_foot[0], trajectory.right_foot[0]
+        middle = pin.SE3(_heading(left[5], right[5]),
+                         np.array([*(0.5 * (left[:2] + right[:2])), 0.0]))
+        base = middle * pin.XYZQUATToSE3(q[:7])
+        q[:7] = pin.SE3ToXYZQUAT(base)
+        return q
+
+    def _tasks(self, solver: Any, trajectory: WalkTrajectory) -> _WalkTasks:
+        p, frames = self.params, self.frames
+        tasks = _WalkTasks(trajectory, com_height_offsets(trajectory, p),
+                           UpperBodyTargets.from_parameters(p, self.joint_names))
+        tasks.feet = [solver.add_frame_task(frames[f"{s}_foot"], np.eye(4)) for s in SIDES]
+        for side, task in zip(SIDES, tasks.feet, strict=True):
+            task.configure(f"{side}_foot", "hard", 1.0, 1.0)
+        if any(p.momentum_selection[:3]):
+            tasks.com = solver.add_com_task(trajectory.com_position[0])
+            tasks.com.mask.set_axises(_axes(p.momentum_selection[:3]))
+            tasks.com.configure("com", "hard" if p.com_hard else "soft", p.com_weight)
+        for frame, weight in ((frames["trunk"], p.trunk_orientation_weight),
+                              (ROOT_JOINT, p.waist_orientation_weight)):
+            tasks.orientations.append(solver.add_orientation_task(frame, np.eye(3)))
+            tasks.orientations[-1].configure(frame, "soft", weight)
+        posture = solver.add_joints_task()
+        hs = self.half_sitting()
+        posture.set_joints({n: float(hs[7 + i]) for i, n in enumerate(self.joint_names)})
+        posture.configure("posture", "soft", p.posture_weight)
+        if tasks.upper.active:
+            tasks.upper_task = solver.add_joints_task()
+            tasks.upper_task.configure("upper_body", "soft", p.upper_body_weight)
+        return tasks
+
+    def _add_walking_tasks(self, solver: Any) -> ArmSwing | None:
+        """Tasks added once the robot stands at the walk's start: momentum and arm swing."""
+        p = self.params
+        if any(p.momentum_selection[3:]) and p.momentum_weight > 0.0:
+            momentum = solver.add_centroidal_momentum_task(np.zeros(3))
+            momentum.mask.set_axises(_axes(p.momentum_selection[3:]))
+            momentum.configure("angular_momentum", "soft", p.momentum_weight)
+        if p.arm_swing_gain == 0.0:
+            return None
+        swing = ArmSwing(p.arm_swing_gain, self.robot, ROOT_JOINT, self.description)
+        swing.add_tasks(solver, p.arm_swing_weight)
+        return swing
+
+    def solve(self, trajectory: WalkTrajectory, progress: bool = False) -> JointTrajectory:
+        """Joint trajectory tracking the feet and CoM of a walk.
+
+        Args:
+            trajectory: CoM and feet every sampling period (a CoM generator's output).
+            progress: Show a progress bar (tqdm).
+
+        Returns:
+            The joint trajectory and the IK's diagnostics.
+
+        Raises:
+            MpcwalkError: If placo's QP fails at some sample.
+        """
+        p, robot = self.params, self.robot
+        period = trajectory.params.sampling_period
+        robot.state.q = self.start_configuration(trajectory)
+        robot.state.qd = np.zeros(self.model.nv)
+        robot.update_kinematics()
+        solver = _placo().KinematicsSolver(robot)
+        solver.dt = period
+        solver.enable_joint_limits(p.joint_limits)
+        solver.enable_velocity_limits(p.velocity_limits)
+        tasks = self._tasks(solver, trajectory)
+
+        def iterate(count: int, k: int) -> None:
+            for _ in range(count):
+                try:
+                    solver.solve(True)
+                except RuntimeError as error:
+                    raise MpcwalkError(f"placo's QP failed at sample {k} "
+                                       f"(t = {k * period:.3f} s): {error}") from error
+                robot.update_kinematics()
+
+        tasks.set_targets(0, robot.state.q)
+        iterate(p.initial_iterations, 0)
+        swing = self._add_walking_tasks(solver)
+        count = trajectory.sample_count
+        q, solve_time = np.empty((count, self.model.nq)), np.empty(count)
+        foot_position, foot_orientation = np.empty((count, 2)), np.empty((count, 2))
+        com_error = np.empty(count)
+        samples: Any = range(count)
+        if progress:
+            from tqdm import tqdm  # noqa: PLC0415
+
+            samples = tqdm(samples, desc=f"whole-body IK ({self.description.name})", unit="sample")
+        for k in samples:
+            start = time.perf_counter()
+            tasks.set_targets(k, robot.state.q)
+            if swing is not None:
+                swing.update(trajectory.left_foot[k], trajectory.right_foot[k])
+            iterate(p.iterations_per_sample, k)
+            solve_time[k] = time.perf_counter() - start
+            q[k] = robot.state.q
+            for index, side in enumerate(SIDES):
+                reached = robot.get_T_world_frame(self.frames[f"{side}_foot"])
+                target = tasks.feet[index].T_world_frame
+                foot_position[k, index] = np.linalg.norm(reached[:3, 3] - target[:3, 3])
+                foot_orientation[k, index] = np.linalg.norm(
+                    _pinocchio().log3(target[:3, :3].T @ reached[:3, :3]))
+            com_error[k] = np.linalg.norm(robot.com_world() - tasks.com_target[k])
+        return JointTrajectory(
+            time=np.asarray(trajectory.time, dtype=float).copy(), q=q,
+            joint_names=self.joint_names, robot=self.description.name, sampling_period=period,
+            com_target=tasks.com_target, foot_position_error=foot_position,
+            foot_orientation_error=foot_orientation, com_error=com_error, solve_time=solve_time)
+
+
+@dataclass
+class _WalkTasks:
+    """The solver's tasks of one walk and their targets at each sample."""
+
+    trajectory: WalkTrajectory
+    heights: np.ndarray
+    upper: UpperBodyTargets
+    feet: list[Any] = field(default_factory=list)
+    com: Any = None
+    orientations: list[Any] = field(default_factory=list)
+    upper_task: Any = None
+
+    @property
+    def com_target(self) -> np.ndarray:
+        """``(K, 3)`` CoM targets [m] (the walk's CoM plus the height offsets)."""
+        return self.trajectory.com_position + np.outer(self.heights, [0.0, 0.0, 1.0])
+
+    def set_targets(self, k: int, q: np.ndarray) -> None:
+        """Targets of sample ``k`` (``q``: the current configuration, for the hooks)."""
+        walk = self.trajectory
+        self.feet[0].T_world_frame = _pose(walk.left_foot[k])
+        self.feet[1].T_world_frame = _pose(walk.right_foot[k])
+        if self.com is not None:
+            self.com.target_world = walk.com_position[k] + [0.0, 0.0, self.heights[k]]
+        heading = _heading(walk.left_foot[k, 5], walk.right_foot[k, 5])
+        for task in self.orientations:
+            task.R_world_frame = heading
+        if self.upper_task is not None:
+            self.upper_task.set_joints(self.upper.targets(walk.time[k], q))
