@@ -37,19 +37,14 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MissingDependency, ParameterError
+from . import optional as _optional
+from .errors import ParameterError
 from .params import GRAVITY
 
 #: Smallest vertical contact force [N] for which a ZMP is defined.
 MIN_VERTICAL_FORCE = 1e-9
 
 
-def _pinocchio() -> Any:
-    try:
-        import pinocchio
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise MissingDependency("pin", "wholebody") from error
-    return pinocchio
 
 
 def _zmp_from_wrench_at_origin(force: np.ndarray, moment: np.ndarray) -> np.ndarray:
@@ -72,7 +67,7 @@ def centroidal_momentum(model: Any, data: Any, q: np.ndarray, v: np.ndarray) -> 
     Returns:
         ``(6,)``: :math:`m \dot c` [kg m/s] then :math:`L` [kg m^2/s], world axes.
     """
-    pin = _pinocchio()
+    pin = _optional.pinocchio()
     momentum = pin.computeCentroidalMomentum(model, data, np.asarray(q, float),
                                              np.asarray(v, float))
     return np.concatenate([momentum.linear, momentum.angular])
@@ -97,7 +92,7 @@ def multibody_zmp(
     Raises:
         ParameterError: If the vertical contact force is not positive.
     """
-    pin = _pinocchio()
+    pin = _optional.pinocchio()
     rate = pin.computeCentroidalMomentumTimeVariation(
         model, data, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float)
     )
@@ -127,7 +122,7 @@ def multibody_zmp_from_rnea(
     Returns:
         ``(2,)`` ZMP in the world frame on ``z = 0`` [m].
     """
-    pin = _pinocchio()
+    pin = _optional.pinocchio()
     if model.njoints < 2 or model.joints[1].nq != 7:
         raise ParameterError("model", model.name, "a model with a free-flyer root joint "
                              "(mpcwalk.robots.load_model)")
@@ -169,7 +164,7 @@ def finite_difference_motion(
     Returns:
         ``(v, a)``, each ``(N, nv)``.
     """
-    pin = _pinocchio()
+    pin = _optional.pinocchio()
     qs = np.asarray(configurations, dtype=float)
     if qs.ndim != 2 or qs.shape[1] != model.nq or qs.shape[0] < 3:
         raise ParameterError("configurations", qs.shape, f"an (N, {model.nq}) array, N >= 3")

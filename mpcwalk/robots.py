@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import os
-import sys
+import tomllib
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -50,14 +50,10 @@ from typing import Any
 
 import numpy as np
 
+from . import optional as _optional
 from .errors import FrameNotFound, MissingDependency, ParameterError, RobotNotFound
 from .footsteps import Side
 from .leg_ik import LegGeometry
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 #: Environment variable listing extra folders that hold robot folders.
 ROBOTS_PATH_ENV = "MPCWALK_ROBOTS_PATH"
@@ -72,12 +68,6 @@ ROOT_JOINT = "root_joint"
 PLACO_FRAMES = ("left_foot", "right_foot", "trunk")
 
 
-def _pinocchio() -> Any:
-    try:
-        import pinocchio
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise MissingDependency("pin", "wholebody") from error
-    return pinocchio
 
 
 @dataclass(frozen=True)
@@ -321,7 +311,7 @@ def load_model(description: RobotDescription) -> Any:
         MissingDependency: If pinocchio is not installed.
         FrameNotFound: If a frame of ``[frames]`` is missing.
     """
-    pin = _pinocchio()
+    pin = _optional.pinocchio()
     model = pin.buildModelFromUrdf(str(description.urdf_path), pin.JointModelFreeFlyer())
     for side in Side:
         sole = description.foot_frame(side)
@@ -375,7 +365,7 @@ def half_sitting_configuration(
     Raises:
         ParameterError: If a joint is unknown or an angle is outside the joint limits.
     """
-    pin = _pinocchio()
+    pin = _optional.pinocchio()
     q = pin.neutral(model)
     angles = dict(description.half_sitting)
     angles.update(posture or {})

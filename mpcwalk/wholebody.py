@@ -36,8 +36,9 @@ from typing import Any
 
 import numpy as np
 
+from . import optional as _optional
 from .arm_swing import ArmSwing, UpperBodyTargets, WalkMode, com_height_offsets
-from .errors import MissingDependency, MpcwalkError, ParameterError
+from .errors import MpcwalkError, ParameterError
 from .robots import ROOT_JOINT, RobotDescription, load_model, placo_urdf
 from .trajectory import WalkTrajectory
 
@@ -47,20 +48,8 @@ MOMENTUM_COMPONENTS = ("Px", "Py", "Pz", "Lx", "Ly", "Lz")
 SIDES = ("left", "right")
 
 
-def _placo() -> Any:
-    try:
-        import placo  # noqa: PLC0415
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise MissingDependency("placo", "wholebody") from error
-    return placo
 
 
-def _pinocchio() -> Any:
-    try:
-        import pinocchio  # noqa: PLC0415
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise MissingDependency("pin", "wholebody") from error
-    return pinocchio
 
 
 @dataclass(frozen=True)
@@ -185,7 +174,7 @@ class JointTrajectory:
 def _pose(row: np.ndarray) -> np.ndarray:
     """4x4 transform of a ``x, y, z, roll, pitch, yaw`` row (``R = Rz Ry Rx``)."""
     transform = np.eye(4)
-    transform[:3, :3] = _pinocchio().rpy.rpyToMatrix(*row[3:6])
+    transform[:3, :3] = _optional.pinocchio().rpy.rpyToMatrix(*row[3:6])
     transform[:3, 3] = row[:3]
     return transform
 
@@ -193,7 +182,7 @@ def _pose(row: np.ndarray) -> np.ndarray:
 def _heading(yaw_a: float, yaw_b: float) -> np.ndarray:
     """Rotation about z by the mean of two yaws [rad]."""
     yaw = math.atan2(math.sin(yaw_a) + math.sin(yaw_b), math.cos(yaw_a) + math.cos(yaw_b))
-    return _pinocchio().rpy.rpyToMatrix(0.0, 0.0, yaw)
+    return _optional.pinocchio().rpy.rpyToMatrix(0.0, 0.0, yaw)
 
 
 def _axes(selection: tuple[bool, ...]) -> str:
@@ -210,7 +199,7 @@ class WholeBodyGenerator:
 
     def __init__(self, description: RobotDescription,
                  params: WholeBodyParameters | None = None):
-        placo = _placo()
+        placo = _optional.placo()
         self.description = description
         self.params = params or WholeBodyParameters()
         self.model = load_model(description)
@@ -249,12 +238,12 @@ class WholeBodyGenerator:
 
     def standing_com_height(self) -> float:
         """Height [m] of the CoM above the soles in half-sitting (the cart-table ``z_c``)."""
-        pin = _pinocchio()
+        pin = _optional.pinocchio()
         return float(pin.centerOfMass(self.model, self.model.createData(), self.half_sitting())[2])
 
     def start_configuration(self, trajectory: WalkTrajectory) -> np.ndarray:
         """Half-sitting moved so its feet midpoint and heading are those of the walk's start."""
-        pin = _pinocchio()
+        pin = _optional.pinocchio()
         q = self.half_sitting()
         left, right = trajectory.left_foot[0], trajectory.right_foot[0]
         middle = pin.SE3(_heading(left[5], right[5]),
@@ -318,7 +307,7 @@ class WholeBodyGenerator:
         robot.state.q = self.start_configuration(trajectory)
         robot.state.qd = np.zeros(self.model.nv)
         robot.update_kinematics()
-        solver = _placo().KinematicsSolver(robot)
+        solver = _optional.placo().KinematicsSolver(robot)
         solver.dt = period
         solver.enable_joint_limits(p.joint_limits)
         solver.enable_velocity_limits(p.velocity_limits)
@@ -358,7 +347,7 @@ class WholeBodyGenerator:
                 target = tasks.feet[index].T_world_frame
                 foot_position[k, index] = np.linalg.norm(reached[:3, 3] - target[:3, 3])
                 foot_orientation[k, index] = np.linalg.norm(
-                    _pinocchio().log3(target[:3, :3].T @ reached[:3, :3]))
+                    _optional.pinocchio().log3(target[:3, :3].T @ reached[:3, :3]))
             com_error[k] = np.linalg.norm(robot.com_world() - tasks.com_target[k])
         return JointTrajectory(
             time=np.asarray(trajectory.time, dtype=float).copy(), q=q,
