@@ -1,0 +1,339 @@
+"""Receding-horizon constrained QP walking controller on the cart-table (Wieber 2006, Herdt 2010).
+
+Every MPC period ``m T`` the controller solves, for the jerks ``u_0 .. u_{N-1}`` of both axes,
+
+.. math::
+
+    \\min_u \\; J(u) \\quad \\text{s.t.} \\quad
+    n_e^T p(k + j) \\le d_e(k + j) - \\delta \\quad \\forall j, e
+
+where ``J`` is Kajita's preview-control cost with its Riccati terminal cost (default) or the
+Herdt cost (:mod:`mpcwalk.qp.problem`), ``p(k + j)`` the cart-table ZMP ``j`` sampling periods
+ahead, and ``(n_e, d_e)`` the half-planes of the support polygon of that sample shrunk by the
+margin ``delta`` (:mod:`mpcwalk.qp.constraints`). The first jerk is applied for ``m`` sampling
+periods, integrated exactly, and the problem is solved again from the new state.
+
+**Where it equals preview control.** With ``period = T``, ``horizon_time = preview_time``, the
+preview cost and no constraint, the QP's first input is Katayama's optimal increment (Kajita
+2003) and the trajectories coincide with :class:`~mpcwalk.preview.PreviewController`'s (tested
+to 1e-6 m). **Where it does better:** with constraints, the ZMP stays inside the support
+polygons at every sample, where preview control's may leave them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import ParameterError
+from .footsteps import Footstep, FootstepPlan, Side
+from .geometry import signed_distance_inside
+from .online import CycleOutput, PreviewStreaming, run_generator
+from .params import PreviewWeights, WalkingParameters
+from .preview import PreviewController, compute_gains
+from .qp.backends import make_backend
+from .qp.condensed import CondensedQp
+from .qp.constraints import PolygonTable
+from .qp.params import ConstraintSampling, CostKind, QpParameters, TerminalCondition
+from .qp.sampling import KeySampler
+from .qp.problem import CycleData, herdt_cost, prediction, preview_cost
+from .qp.solution import QpSolution
+from .reference import ZmpReference, zmp_reference
+from .trajectory import WalkTrajectory
+
+__all__ = [
+    "QpParameters", "QpState", "QpWalkingMpc", "compare_generators", "comparison_metrics",
+    "example_violating_plan", "zmp_margin", "CostKind", "TerminalCondition", "ConstraintSampling",
+]
+
+
+@dataclass(frozen=True)
+class QpState:
+    """State of the QP controller between two cycles.
+
+    Attributes:
+        com_state: ``(3, 2)`` cart-table state ``[c, c', c'']`` of the x and y axes.
+        previous_jerk: ``(2,)`` jerk applied over the previous MPC period [m/s^3].
+        sample: Index ``k`` of the sample the state is at.
+        cycle: Number of cycles run so far.
+    """
+
+    com_state: np.ndarray
+    previous_jerk: np.ndarray
+    sample: int = 0
+    cycle: int = 0
+
+
+class QpWalkingMpc:
+    """Constrained receding-horizon QP on the same cart-table and footsteps as preview control.
+
+    Args:
+        params: Walking parameters (sampling period, CoM height, gravity).
+        qp_params: QP settings (period, horizon, cost, constraints, solver).
+        weights: Preview-cost weights (the preview controller's defaults if None).
+
+    Raises:
+        ParameterError: If the MPC period is not a whole multiple of the sampling period, or the
+            solver is unknown.
+    """
+
+    name = "qp"
+
+    def __init__(self, params: WalkingParameters | None = None,
+                 qp_params: QpParameters | None = None, weights: PreviewWeights | None = None):
+        self.params = params = params or WalkingParameters()
+        self.qp_params = qp_params = qp_params or QpParameters()
+        self.weights = weights or PreviewWeights()
+        self.cycle_samples = qp_params.samples_per_period(params.sampling_period)
+        self.period_count = qp_params.period_count
+        self.prediction = prediction(params.sampling_period, self.cycle_samples, self.period_count,
+                                     params.com_height, params.gravity)
+        riccati = None
+        if qp_params.cost == CostKind.PREVIEW.value:
+            gains = compute_gains(params.com_height, qp_params.period, qp_params.horizon_time,
+                                  params.gravity, self.weights)
+            riccati = gains.riccati
+            cost = preview_cost(self.prediction, self.weights, riccati)
+        else:
+            cost = herdt_cost(self.prediction, qp_params)
+        self.sampler = KeySampler(qp_params, self.cycle_samples, self.period_count,
+                                  params.sampling_period)
+        self.condensed = CondensedQp(self.prediction, cost, qp_params,
+                                     math.sqrt(params.gravity / params.com_height),
+                                     self.sampler.bounds_acceleration)
+        self.backend = make_backend(qp_params.solver, self.condensed, qp_params)
+        if hasattr(self.backend, "configure_preview"):
+            self.backend.configure_preview(self.weights, riccati)
+        self._layout: tuple | None = None
+
+    def describe(self) -> dict[str, Any]:
+        """Settings recorded in the trajectory's diagnostics."""
+        q = self.qp_params
+        return {"solver": self.backend.name, "period": q.period, "horizon_time": q.horizon_time,
+                "cost": q.cost, "constrained": q.constrained, "zmp_margin": q.zmp_margin,
+                "terminal": q.terminal, "constraint_sampling": q.constraint_sampling,
+                "warm_start": q.warm_start}
+
+    def reset(self) -> None:
+        """Forget the previous solution: the next cycle is solved cold."""
+        self.backend.reset()
+
+    def initial_state(self, com_xy: np.ndarray) -> QpState:
+        """The robot at rest with its CoM above ``com_xy`` [m] (as the preview controller)."""
+        state = np.zeros((3, 2))
+        state[0] = np.asarray(com_xy, dtype=float)
+        return QpState(state, np.zeros(2))
+
+    def polygon_table(self, reference: ZmpReference) -> PolygonTable:
+        """Half-planes of the reference's polygons (cached for the last reference)."""
+        return self._reference_layout(reference)[1]
+
+    def check_reference(self, reference: ZmpReference) -> None:
+        """Raise :class:`ParameterError` unless the reference suits this controller.
+
+        The reference must be sampled with the controller's model (sampling period, CoM height,
+        gravity). With constraints and an MPC period of several samples, the double support
+        must last at least one MPC period: a jerk held for ``m T`` cannot carry the ZMP from
+        one foot to the other in a shorter double support and keep it inside both feet.
+        """
+        mine, theirs = self.params, reference.params
+        for name in ("sampling_period", "com_height", "gravity"):
+            if not math.isclose(getattr(mine, name), getattr(theirs, name), rel_tol=1e-12):
+                raise ParameterError(name, getattr(theirs, name),
+                                     f"the reference was sampled with {name}={getattr(theirs, name)}"
+                                     f" but the QP model has {getattr(mine, name)}")
+        period = self.qp_params.period
+        if (self.qp_params.constrained and self.cycle_samples > 1
+                and reference.schedule.plan.step_count > 0
+                and theirs.double_support_time < period - 1e-9):
+            raise ParameterError(
+                "double_support_time", theirs.double_support_time,
+                f">= the QP period {period:g} s when the ZMP is constrained (a jerk held for "
+                f"{period:g} s cannot move the ZMP from one foot to the other in a shorter double "
+                "support and keep it inside the feet); lengthen the double support (for example "
+                "0.1 s with 0.7 s single support, as in Herdt 2010), use a QP period equal to the "
+                "sampling period, or constrained=False",
+            )
+
+    def _reference_layout(self, reference: ZmpReference) -> list:
+        if self._layout is None or self._layout[0] is not reference:
+            self.check_reference(reference)
+            starts = np.array([phase.start_sample for phase in reference.schedule.phases])
+            table = PolygonTable.from_reference(reference)
+            self._layout = [reference, table, starts, self.sampler.capacity(starts)]
+        return self._layout
+
+    def cycle_data(self, state: QpState, reference: ZmpReference) -> CycleData:
+        """The data of the cycle at ``state.sample`` (reference held past its end)."""
+        k, last = state.sample, reference.sample_count - 1
+        layout = self._reference_layout(reference)
+        _, table, starts, capacity = layout
+        mpc_samples = np.minimum(k + self.cycle_samples * np.arange(self.period_count + 1), last)
+        steps = self.sampler.steps(k, starts)
+        layout[3] = capacity = max(capacity, len(steps))
+        margin = self.qp_params.zmp_margin
+        normals, offsets = table.at(k + steps, margin)
+        limit = np.inf
+        if self.sampler.bounds_acceleration:
+            limit = max(self.qp_params.max_com_acceleration, float(np.abs(state.com_state[2]).max()))
+            shrink = self.sampler.margin_coefficients(steps)[:, None] * limit
+            offsets = offsets - shrink * np.abs(normals).sum(axis=2)
+        padding = capacity - len(steps)
+        steps = np.concatenate([steps, np.full(padding, self.prediction.fine_count)])
+        normals = np.concatenate([normals, np.zeros((padding, *normals.shape[1:]))])
+        offsets = np.concatenate([offsets, np.full((padding, offsets.shape[1]), np.inf)])
+        end_normals, end_offsets = table.at(np.array([k + self.prediction.fine_count]), margin)
+        return CycleData(k, state.com_state, state.previous_jerk, reference.zmp[mpc_samples],
+                         steps, normals, offsets, end_normals[0], end_offsets[0], limit)
+
+    def solve(self, state: QpState, reference: ZmpReference) -> QpSolution:
+        """Solve the QP of one cycle (without advancing)."""
+        return self.backend.solve(self.cycle_data(state, reference), state.cycle)
+
+    def cycle(self, state: QpState, reference: ZmpReference) -> CycleOutput:
+        """One control cycle: solve, then apply the first jerk for ``m`` sampling periods.
+
+        Returns:
+            The state ``m`` samples later, the states and jerks of those samples and the
+            diagnostics.
+
+        Raises:
+            NoSolutionFound: If the QP of this cycle has no solution, even solved cold.
+        """
+        solution = self.solve(state, reference)
+        jerk = solution.jerks[0]
+        m = self.cycle_samples
+        pred = self.prediction
+        fine = (np.einsum("jab,bd->jad", pred.state_from_state[:m], state.com_state)
+                + pred.state_from_input[:m, :, 0, None] * jerk)
+        states = np.concatenate([state.com_state[None], fine[:-1]])
+        next_state = QpState(fine[-1], jerk.copy(), state.sample + m, state.cycle + 1)
+        return CycleOutput(next_state, states, np.repeat(jerk[None], m, axis=0),
+                           solution.cycle_time, solution.status, solution.fell_back,
+                           solution.build_time, solution.solve_time, solution.iterations)
+
+    def run(self, reference: ZmpReference, initial: QpState | None = None) -> WalkTrajectory:
+        """The whole walk: cycles from rest above ``reference.zmp[0]`` to the last sample.
+
+        ``trajectory.diagnostics`` holds ``cycle_times``, ``build_times``, ``solve_times``
+        (arrays [s]), ``statuses``, ``iterations``, ``fallbacks`` (``count`` and ``cycles``) and
+        the settings (``solver``, ``period``, ...).
+        """
+        self.reset()
+        return run_generator(self, reference, initial)
+
+
+def zmp_margin(trajectory: WalkTrajectory, reference: ZmpReference) -> np.ndarray:
+    """``(K,)`` signed distance [m] from the ZMP to its support polygon's boundary, positive inside."""
+    margins = np.empty(trajectory.sample_count)
+    for index, phase in enumerate(reference.schedule.phases):
+        rows = np.flatnonzero(reference.phase_index[: trajectory.sample_count] == index)
+        if len(rows):
+            margins[rows] = signed_distance_inside(trajectory.zmp[rows], phase.polygon)
+    return margins
+
+
+def _metrics(trajectory: WalkTrajectory, reference: ZmpReference) -> dict[str, float]:
+    times = np.asarray(trajectory.diagnostics.get("cycle_times", [np.nan]))
+    return {
+        "zmp_tracking_max": float(trajectory.zmp_tracking_error.max()),
+        "zmp_margin_min": float(zmp_margin(trajectory, reference).min()),
+        "cycle_time_median": float(np.median(times)),
+        "cycle_time_p99": float(np.percentile(times, 99)),
+    }
+
+
+def comparison_metrics(preview: WalkTrajectory, qp: WalkTrajectory,
+                       reference: ZmpReference) -> dict[str, Any]:
+    """The ``compare`` figures of two trajectories of the same reference (see
+    :func:`compare_generators`)."""
+    return {
+        "preview": _metrics(preview, reference),
+        "qp": _metrics(qp, reference),
+        "com_max_difference": float(np.max(np.abs(preview.com_position - qp.com_position))),
+        "zmp_max_difference": float(np.max(np.abs(preview.zmp - qp.zmp))),
+    }
+
+
+def compare_generators(reference: ZmpReference, qp_params: QpParameters | None = None,
+                       weights: PreviewWeights | None = None,
+                       return_trajectories: bool = False):
+    """Run preview control and the QP on the same reference and compare them.
+
+    Args:
+        reference: The ZMP reference (its parameters give the preview time and the model).
+        qp_params: QP settings (defaults if None).
+        weights: Cost weights shared by both controllers (defaults if None).
+        return_trajectories: Also return ``(metrics, preview_trajectory, qp_trajectory)``.
+
+    Returns:
+        ``{"preview": M, "qp": M, "com_max_difference": m, "zmp_max_difference": m}`` where each
+        ``M`` has ``zmp_tracking_max`` [m], ``zmp_margin_min`` [m] (signed distance from the ZMP
+        to its polygon's boundary, positive inside), ``cycle_time_median`` and
+        ``cycle_time_p99`` [s]; differences are the largest absolute coordinate differences [m].
+    """
+    params = reference.params
+    weights = weights or PreviewWeights()
+    gains = compute_gains(params.com_height, params.sampling_period, params.preview_time,
+                          params.gravity, weights)
+    preview = run_generator(PreviewStreaming(PreviewController(gains)), reference)
+    qp = QpWalkingMpc(params, qp_params, weights).run(reference)
+    metrics = comparison_metrics(preview, qp, reference)
+    return (metrics, preview, qp) if return_trajectories else metrics
+
+
+def example_plan(step_count: int = 3, step_length: float = 0.2, turn: float = 0.0,
+                 step_width: float | None = None,
+                 params: WalkingParameters | None = None) -> FootstepPlan:
+    """A walk for examples, tests and benchmarks, built directly as support feet.
+
+    From the standing feet (``feet_spacing`` apart, CoM at the origin), ``step_count`` landings
+    of ``(step_length, +-step_width, turn)`` [m, m, rad], each in the previous support's frame,
+    the first support being the right foot; then the feet side by side.
+
+    Args:
+        step_count: Number of landings before the closing step.
+        step_length: Forward distance between successive supports [m].
+        turn: Change of yaw at every landing [rad].
+        step_width: Lateral distance between successive supports [m] (``feet_spacing`` if None).
+        params: Walking parameters (for ``feet_spacing``).
+    """
+    params = params or WalkingParameters()
+    width = params.feet_spacing if step_width is None else step_width
+    half = params.feet_spacing / 2
+    left, right = Footstep(0.0, half, 0.0, Side.LEFT), Footstep(0.0, -half, 0.0, Side.RIGHT)
+    supports = [right]
+    for _ in range(step_count):
+        previous = supports[-1]
+        side = previous.side.other
+        supports.append(previous.relative(step_length, side.sign * width, turn, side))
+    last = supports[-1]
+    side = last.side.other
+    supports.append(last.relative(0.0, side.sign * params.feet_spacing, 0.0, side))
+    return FootstepPlan(left, right, tuple(supports))
+
+
+def example_violating_plan(step_length: float = 0.2, step_width: float = 0.4, turn: float = 0.3,
+                           step_count: int = 4) -> tuple[FootstepPlan, WalkingParameters]:
+    """A walk on which preview control's ZMP leaves its support polygons and the QP's does not.
+
+    Wide, turning steps at a brisk pace with a short preview (:func:`example_plan` with
+    ``(0.2 m, 0.4 m, 0.3 rad)`` steps, within the default
+    :class:`~mpcwalk.params.FeasibilityLimits`): 0.6 s single support, 0.02 s double support,
+    0.8 s preview. Preview control's ZMP leaves the support foot by 14.7 mm just after the
+    second landing (t = 2.035 s).
+
+    Returns:
+        The plan and the walking parameters.
+    """
+    params = WalkingParameters(preview_time=0.8, single_support_time=0.6)
+    return example_plan(step_count, step_length, turn, step_width, params), params
+
+
+def example_violating_reference() -> ZmpReference:
+    """The ZMP reference of :func:`example_violating_plan` with its default arguments."""
+    plan, params = example_violating_plan()
+    return zmp_reference(plan, params)

@@ -1,0 +1,195 @@
+"""QP back ends behind one interface: ``solve(cycle, index) -> QpSolution``.
+
+- :class:`ProxsuiteBackend`: the condensed QP in a persistent proxsuite dense workspace
+  (:mod:`mpcwalk.qp.workspace`), warm-started from the shifted previous solution.
+- :class:`QpsolversBackend`: the same condensed QP through :func:`qpsolvers.solve_problem`
+  with any installed back end (``daqp``, ``osqp``, ``quadprog``, ``piqp``, ``clarabel``, ...).
+- :class:`~mpcwalk.qp.casadi_backend.CasadiBackend`: an independent sparse multiple-shooting
+  formulation solved by ``casadi.conic``.
+
+Every back end checks its solution (:func:`~mpcwalk.qp.solution.check_solution`) and raises
+:class:`~mpcwalk.errors.NoSolutionFound` rather than return an unchecked one.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ..errors import NoSolutionFound, ParameterError
+from .condensed import CondensedQp
+from .params import CostKind, QpParameters
+from .problem import CycleData
+from .solution import QpSolution, check_solution
+from .workspace import ProxsuiteWorkspace
+
+#: Settings passed to qpsolvers back ends so that they reach about 1e-9 accuracy.
+QPSOLVERS_SETTINGS = {
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 400_000, "polishing": True,
+             "polish_refine_iter": 10, "verbose": False, "raise_error": False},
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
+                 "tol_ktratio": 1e-9, "verbose": False},
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "eps_duality_gap_abs": 1e-10,
+             "eps_duality_gap_rel": 1e-10, "verbose": False},
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "check_duality_gap": True, "verbose": False},
+    "daqp": {},
+    "quadprog": {},
+}
+
+
+class CondensedBackend:
+    """Shared part of the condensed back ends: the shifted previous solution.
+
+    Args:
+        condensed: The condensed QP builder.
+        qp_params: Settings.
+    """
+
+    name = "condensed"
+
+    def __init__(self, condensed: CondensedQp, qp_params: QpParameters):
+        self.condensed = condensed
+        self.qp_params = qp_params
+        self._previous: QpSolution | None = None
+        self._keys = np.zeros(0, dtype=int)
+
+    def reset(self) -> None:
+        """Forget the previous solution (the next solve is cold)."""
+        self._previous = None
+
+    def guess(self, cycle: CycleData) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Previous solution shifted by one MPC period, or None.
+
+        Decision variables move one period earlier (the last jerk is repeated, the last jerk
+        increment is zero). Multipliers follow their row: a ZMP row is matched by its absolute
+        sample and edge (zero for new rows), acceleration rows move one period, terminal rows
+        are kept.
+        """
+        previous = self._previous
+        if previous is None:
+            return None
+        variables = previous.x.reshape(2, -1)
+        last = variables[:, -1:] if self.condensed.cost.kind is CostKind.HERDT else 0.0 * variables[:, -1:]
+        x = np.hstack([variables[:, 1:], last]).reshape(-1)
+        if not self.condensed.constrained:
+            return x, previous.y.copy(), previous.z.copy()
+        keys = self._row_keys(cycle)
+        old_keys, old_z = self._keys, previous.z
+        z_zmp = np.zeros(len(keys))
+        if len(old_keys):
+            order = np.argsort(old_keys)
+            where = np.clip(np.searchsorted(old_keys[order], keys), 0, len(old_keys) - 1)
+            found = (old_keys[order][where] == keys) & (keys >= 0)
+            z_zmp[found] = old_z[: len(old_keys)][order][where][found]
+        rest = old_z[len(old_keys):].copy()
+        if self.condensed.bounds_acceleration:
+            n = self.condensed.pred.period_count
+            for axis in (0, 1):
+                block = rest[axis * n: (axis + 1) * n].copy()
+                rest[axis * n: (axis + 1) * n] = np.concatenate([block[1:], [0.0]])
+        z = np.concatenate([z_zmp, rest])
+        return x, previous.y.copy(), z
+
+    @staticmethod
+    def _row_keys(cycle: CycleData) -> np.ndarray:
+        """``sample * E + edge`` of every ZMP row, -1 for padding rows."""
+        edges = cycle.normals.shape[1]
+        keys = ((cycle.sample + cycle.constraint_steps)[:, None] * edges + np.arange(edges)).ravel()
+        return np.where(np.isfinite(cycle.offsets).ravel(), keys, -1)
+
+    def _keep(self, cycle: CycleData, solution: QpSolution) -> QpSolution:
+        self._previous = solution
+        self._keys = self._row_keys(cycle) if self.condensed.constrained else np.zeros(0, int)
+        return solution
+
+
+class ProxsuiteBackend(CondensedBackend):
+    """Condensed QP in a persistent proxsuite dense workspace."""
+
+    name = "proxsuite"
+
+    def __init__(self, condensed: CondensedQp, qp_params: QpParameters):
+        super().__init__(condensed, qp_params)
+        self.workspace = ProxsuiteWorkspace(qp_params)
+
+    def solve(self, cycle: CycleData, index: int | None = None) -> QpSolution:
+        """Build and solve one cycle."""
+        start = time.perf_counter()
+        problem = self.condensed.build(cycle)
+        build_time = time.perf_counter() - start
+        solution = self.workspace.solve(problem, self.guess(cycle), index)
+        return self._keep(cycle, replace(solution, build_time=build_time,
+                                         jerks=self.condensed.jerks(solution.x, cycle)))
+
+
+class QpsolversBackend(CondensedBackend):
+    """Condensed QP through :func:`qpsolvers.solve_problem` with the back end ``solver``."""
+
+    def __init__(self, condensed: CondensedQp, qp_params: QpParameters, solver: str):
+        super().__init__(condensed, qp_params)
+        import qpsolvers
+
+        if solver not in qpsolvers.available_solvers:
+            raise ParameterError(
+                "solver", solver,
+                "'proxsuite', 'casadi' or an installed qpsolvers back end: "
+                f"{', '.join(qpsolvers.available_solvers)} (pip install 'mpcwalk[solvers]')",
+            )
+        self.name = solver
+        self._qpsolvers = qpsolvers
+
+    def solve(self, cycle: CycleData, index: int | None = None) -> QpSolution:
+        """Build and solve one cycle, warm (``initvals``) then, if rejected, cold."""
+        start = time.perf_counter()
+        problem = self.condensed.build(cycle)
+        as_qpsolvers = problem.to_qpsolvers()
+        if self.name not in self._qpsolvers.dense_solvers:  # hand sparse solvers CSC matrices
+            as_qpsolvers = _sparse(as_qpsolvers)
+        build_time = time.perf_counter() - start
+        settings = QPSOLVERS_SETTINGS.get(self.name, {})
+        guess = self.guess(cycle) if self.qp_params.warm_start else None
+        attempts = [guess[0], None] if guess is not None else [None]
+        rejected = ""
+        for initvals in attempts:
+            try:
+                result = self._qpsolvers.solve_problem(as_qpsolvers, solver=self.name,
+                                                       initvals=initvals, **settings)
+                x = result.x if result.found else None
+            except Exception as error:  # a back end may raise on a hard problem
+                x, reason, status = None, f"{type(error).__name__}: {error}", "SOLVER_ERROR"
+            else:
+                status = "SOLVED" if result.found else "NOT_FOUND"
+            ok, primal, dual, why = check_solution(problem, x, None, None,
+                                                   self.qp_params.residual_tolerance)
+            if ok:
+                solution = QpSolution(True, x, np.zeros(len(problem.b)), np.zeros(len(problem.u)),
+                                      self.condensed.jerks(x, cycle), status, self.name, build_time, time.perf_counter() - start
+                                      - build_time, bool(rejected), rejected, 0, primal, dual)
+                return self._keep(cycle, solution)
+            reason = why if status != "SOLVER_ERROR" else reason
+            rejected = f"{status} ({reason})"
+        raise NoSolutionFound(f"{self.name.upper()}_{status}", index, problem, rejected)
+
+
+def _sparse(problem):
+    """The same :class:`qpsolvers.Problem` with CSC matrices."""
+    from scipy import sparse
+
+    for name in ("P", "G", "A"):
+        value = getattr(problem, name)
+        if value is not None:
+            setattr(problem, name, sparse.csc_matrix(value))
+    return problem
+
+
+def make_backend(solver: str, condensed: CondensedQp, qp_params: QpParameters):
+    """The back end named ``solver``: ``'proxsuite'``, ``'casadi'`` or a qpsolvers name."""
+    if solver == "proxsuite":
+        return ProxsuiteBackend(condensed, qp_params)
+    if solver == "casadi":
+        from .casadi_backend import CasadiBackend
+
+        return CasadiBackend(condensed, qp_params)
+    return QpsolversBackend(condensed, qp_params, solver)
