@@ -207,7 +207,7 @@ def command_bench(args: argparse.Namespace) -> int:
     """``mpcwalk bench``: per-cycle timings (see mpcwalk.bench)."""
     from .bench import run_benchmarks
 
-    report = run_benchmarks(quick=args.quick, progress=not args.json)
+    report = run_benchmarks(quick=args.quick, progress=True)
     if args.json:
         print(json.dumps(report, indent=1))
     return 0
