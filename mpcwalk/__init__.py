@@ -7,6 +7,7 @@ The pipeline, each stage a plain value::
 """
 
 from .arcs import arc, arc_centered
+from .arm_swing import WalkMode
 from .cart_table import CartTable, rollout
 from .commands import CommandSession, parse_command, parse_script, run_script
 from .errors import (
@@ -30,6 +31,10 @@ from .footsteps import (
     standing_feet,
     stepseq,
 )
+from .leg_ik import LegGeometry, LegPoseUnreachable, leg_inverse_kinematics
+from .mpc import QpWalkingMpc, compare_generators, zmp_margin
+from .multibody import multibody_zmp
+from .online import OnlineWalker
 from .params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
 from .preview import (
     PreviewController,
@@ -39,9 +44,13 @@ from .preview import (
     load_gains,
     save_gains,
 )
+from .qp.params import QpParameters
 from .reference import ZmpReference, zmp_reference
+from .robots import RobotDescription, available_robots, load_model, robot_description
 from .schedule import PhaseKind, SupportPhase, SupportSchedule, build_schedule
 from .trajectory import CSV_COLUMNS, WalkTrajectory, read_csv
+from .two_stage import two_stage_correction
+from .wholebody import JointTrajectory, WholeBodyGenerator, WholeBodyParameters
 
 __version__ = "0.1.0"
 
@@ -57,38 +66,56 @@ __all__ = [
     "FootstepPlan",
     "FrameNotFound",
     "GainsFileError",
+    "JointTrajectory",
+    "LegGeometry",
+    "LegPoseUnreachable",
     "MissingDependency",
     "MpcwalkError",
     "NoSolutionFound",
+    "OnlineWalker",
     "ParameterError",
     "PhaseKind",
     "PreviewController",
     "PreviewGains",
     "PreviewState",
     "PreviewWeights",
+    "QpParameters",
+    "QpWalkingMpc",
+    "RobotDescription",
     "RobotNotFound",
     "Side",
     "SupportPhase",
     "SupportSchedule",
+    "WalkMode",
     "WalkTrajectory",
     "WalkingParameters",
+    "WholeBodyGenerator",
+    "WholeBodyParameters",
     "ZmpReference",
-    "__version__",
     "absolute_plan",
     "arc",
     "arc_centered",
+    "available_robots",
     "build_schedule",
     "check_feasibility",
+    "compare_generators",
     "compute_gains",
     "last_support",
+    "leg_inverse_kinematics",
     "load_gains",
+    "load_model",
+    "multibody_zmp",
     "parse_command",
     "parse_script",
     "read_csv",
+    "robot_description",
     "rollout",
     "run_script",
     "save_gains",
     "standing_feet",
     "stepseq",
+    "two_stage_correction",
+    "zmp_margin",
     "zmp_reference",
+    "__version__",
 ]

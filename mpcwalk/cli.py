@@ -77,15 +77,27 @@ def footstep_plan(args: argparse.Namespace, params: WalkingParameters):
     return stepseq(steps_as_triples(values), params=params), params
 
 
-def qp_parameters(args: argparse.Namespace, params: WalkingParameters, *, force_unconstrained=False):
-    """QP parameters from the flags."""
+def qp_parameters(args: argparse.Namespace, params: WalkingParameters):
+    """QP parameters from the flags.
+
+    Without ``--qp-period``, the MPC period is the default 0.1 s (Herdt 2010) when the double
+    support lasts at least that long; with a shorter double support (the seed's 0.02 s) and the
+    ZMP constrained, a jerk held for 0.1 s cannot cross between the feet, so the period becomes
+    the double support time, and a note on standard error says so.
+    """
     from .mpc import QpParameters
 
     overrides = {"period": args.qp_period, "horizon_time": args.qp_horizon, "solver": args.solver,
                  "zmp_margin": args.zmp_margin}
-    qp = QpParameters(**{k: v for k, v in overrides.items() if v is not None})
-    if args.unconstrained or force_unconstrained:
-        qp = replace(qp, constrained=False)
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    if args.unconstrained:
+        overrides["constrained"] = False
+    qp = QpParameters(**overrides)
+    if args.qp_period is None and qp.constrained and params.double_support_time < qp.period:
+        qp = replace(qp, period=params.double_support_time)
+        print(f"mpcwalk: QP period {qp.period:g} s, the double support time (the default "
+              f"{QpParameters().period:g} s needs a double support of at least that long; "
+              "set --qp-period to choose)", file=sys.stderr)
     return qp
 
 

@@ -54,3 +54,29 @@ def test_bad_input_is_one_line_and_nonzero(argv, fragment, capsys):
     assert main(argv) == 2
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and fragment in error, error
+
+
+def test_compare_unconstrained_qp_equals_preview_control(capsys):
+    """Acceptance: QP at the preview's period and horizon, no constraint: the same CoM."""
+    argv = ["compare", "--steps", "0 0.095 0 0.2 -0.19 -10 0.2 0.19 10 0.2 -0.19 10",
+            "--qp-period", "0.005", "--qp-horizon", "1.6", "--unconstrained", "--json"]
+    assert main(argv) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["com_max_difference"] <= 1e-6
+    for name in ("preview", "qp"):
+        assert set(result[name]) == {"zmp_tracking_max", "zmp_margin_min", "cycle_time_median",
+                                     "cycle_time_p99"}
+    assert result["zmp_max_difference"] <= 1e-5
+
+
+def test_walk_with_qp_generator_and_seed_timing(tmp_path, capsys):
+    """The default walk with the QP: the period falls to the 0.02 s double support, and says so."""
+    out = tmp_path / "qp.csv"
+    assert main(["walk", "--generator", "qp", "--out", str(out), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "QP period 0.02 s" in captured.err
+    summary = json.loads(captured.out)
+    assert summary["zmp_margin_min_m"] >= -1e-6
+    columns = read_csv(out)
+    ratio = 0.814 / 9.81
+    np.testing.assert_allclose(columns["zmp_x"], columns["com_x"] - ratio * columns["com_ax"], atol=1e-12)
