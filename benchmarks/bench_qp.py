@@ -6,7 +6,7 @@ percentile of the per-cycle time (QP build + solve) recorded in ``trajectory.dia
 
 Usage::
 
-    python benchmarks/bench_qp.py [--steps 4] [--max-time 4.0] [--json]
+    python benchmarks/bench_qp.py [--steps 4] [--max-time 4.0] [--solver proxsuite] [--json]
 
 The walk uses 0.7 s single and 0.1 s double support (phases whole numbers of 0.1 s periods, as
 in Herdt 2010), 0.2 m steps turning 0.15 rad, the lazy Herdt cost and a 2 cm margin for the
@@ -48,17 +48,19 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=4, help="number of landings")
     parser.add_argument("--max-time", type=float, default=4.0,
                         help="walk duration [s] simulated for the 0.005 s x 320 QP (slow)")
+    parser.add_argument("--solver", default="proxsuite",
+                        help="QP back end: proxsuite, casadi or a qpsolvers name")
     parser.add_argument("--json", action="store_true", help="print JSON")
     args = parser.parse_args()
     reference = zmp_reference(example_plan(args.steps, 0.2, 0.15, params=PARAMS), PARAMS)
     short = truncate_reference(reference, min(reference.sample_count,
                                               int(round(args.max_time / PARAMS.sampling_period))))
-    settings = {"cost": "herdt", "jerk_weight": 1e-3, "zmp_margin": 0.02}
+    settings = {"cost": "herdt", "jerk_weight": 1e-3, "zmp_margin": 0.02, "solver": args.solver}
     cases = [
         ("qp 0.1 s x 16", QpWalkingMpc(PARAMS, QpParameters(**settings)), reference),
         ("qp 0.005 s x 320", QpWalkingMpc(PARAMS, QpParameters(period=0.005, **settings)), short),
-        ("qp 0.1 s x 16 preview cost", QpWalkingMpc(PARAMS, QpParameters(zmp_margin=0.02)),
-         reference),
+        ("qp 0.1 s x 16 preview cost",
+         QpWalkingMpc(PARAMS, QpParameters(zmp_margin=0.02, solver=args.solver)), reference),
         ("preview 0.005 s x 320", PreviewStreaming(PreviewController(compute_gains())), reference),
     ]
     rows = []

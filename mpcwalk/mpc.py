@@ -10,8 +10,17 @@ Every MPC period ``m T`` the controller solves, for the jerks ``u_0 .. u_{N-1}``
 where ``J`` is Kajita's preview-control cost with its Riccati terminal cost (default) or the
 Herdt cost (:mod:`mpcwalk.qp.problem`), ``p(k + j)`` the cart-table ZMP ``j`` sampling periods
 ahead, and ``(n_e, d_e)`` the half-planes of the support polygon of that sample shrunk by the
-margin ``delta`` (:mod:`mpcwalk.qp.constraints`). The first jerk is applied for ``m`` sampling
-periods, integrated exactly, and the problem is solved again from the new state.
+margin ``delta`` (:mod:`mpcwalk.qp.constraints`) at the key samples of
+:mod:`mpcwalk.qp.sampling` (so that the ZMP is inside at every sample). The first jerk is
+applied for ``m`` sampling periods, integrated exactly, and the problem is solved again from the
+new state.
+
+**Timing rule.** With constraints and ``m > 1``, the double support must last at least one MPC
+period (:meth:`QpWalkingMpc.check_reference` raises :class:`~mpcwalk.errors.ParameterError`
+otherwise): within one period the jerk is constant and the ZMP moves along an almost straight
+line, so crossing the gap between the feet within the seed's 0.02 s double support would take
+CoM accelerations above 10 m/s^2. Use 0.1 s double support with the 0.1 s period (Herdt 2010
+timing), or a period equal to the sampling period for the seed's timing.
 
 **Where it equals preview control.** With ``period = T``, ``horizon_time = preview_time``, the
 preview cost and no constraint, the QP's first input is Katayama's optimal increment (Kajita
@@ -29,7 +38,6 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .footsteps import Footstep, FootstepPlan, Side
 from .geometry import signed_distance_inside
 from .online import CycleOutput, PreviewStreaming, run_generator
 from .params import PreviewWeights, WalkingParameters
@@ -37,16 +45,28 @@ from .preview import PreviewController, compute_gains
 from .qp.backends import make_backend
 from .qp.condensed import CondensedQp
 from .qp.constraints import PolygonTable
+from .qp.examples import example_plan, example_violating_plan, example_violating_reference
 from .qp.params import ConstraintSampling, CostKind, QpParameters, TerminalCondition
-from .qp.sampling import KeySampler
 from .qp.problem import CycleData, herdt_cost, prediction, preview_cost
+from .qp.sampling import KeySampler
 from .qp.solution import QpSolution
-from .reference import ZmpReference, zmp_reference
+from .reference import ZmpReference
 from .trajectory import WalkTrajectory
 
 __all__ = [
-    "QpParameters", "QpState", "QpWalkingMpc", "compare_generators", "comparison_metrics",
-    "example_violating_plan", "zmp_margin", "CostKind", "TerminalCondition", "ConstraintSampling",
+    "ConstraintSampling",
+    "CostKind",
+    "QpParameters",
+    "QpSolution",
+    "QpState",
+    "QpWalkingMpc",
+    "TerminalCondition",
+    "compare_generators",
+    "comparison_metrics",
+    "example_plan",
+    "example_violating_plan",
+    "example_violating_reference",
+    "zmp_margin",
 ]
 
 
@@ -78,6 +98,15 @@ class QpWalkingMpc:
     Raises:
         ParameterError: If the MPC period is not a whole multiple of the sampling period, or the
             solver is unknown.
+
+    Example:
+        >>> from mpcwalk.reference import zmp_reference
+        >>> plan, params = example_violating_plan()
+        >>> reference = zmp_reference(plan, params)
+        >>> qp = QpWalkingMpc(params, QpParameters(period=0.02, horizon_time=0.8))
+        >>> trajectory = qp.run(reference)  # doctest: +SKIP
+        >>> bool(zmp_margin(trajectory, reference).min() >= -1e-6)  # doctest: +SKIP
+        True
     """
 
     name = "qp"
@@ -248,8 +277,10 @@ def _metrics(trajectory: WalkTrajectory, reference: ZmpReference) -> dict[str, f
 
 def comparison_metrics(preview: WalkTrajectory, qp: WalkTrajectory,
                        reference: ZmpReference) -> dict[str, Any]:
-    """The ``compare`` figures of two trajectories of the same reference (see
-    :func:`compare_generators`)."""
+    """The ``compare`` figures of two trajectories of the same reference.
+
+    See :func:`compare_generators` for the keys.
+    """
     return {
         "preview": _metrics(preview, reference),
         "qp": _metrics(qp, reference),
@@ -258,82 +289,40 @@ def comparison_metrics(preview: WalkTrajectory, qp: WalkTrajectory,
     }
 
 
-def compare_generators(reference: ZmpReference, qp_params: QpParameters | None = None,
+def compare_generators(reference: ZmpReference,
+                       preview: PreviewController | QpParameters | None = None,
+                       qp: QpWalkingMpc | QpParameters | None = None, *,
                        weights: PreviewWeights | None = None,
                        return_trajectories: bool = False):
     """Run preview control and the QP on the same reference and compare them.
 
     Args:
         reference: The ZMP reference (its parameters give the preview time and the model).
-        qp_params: QP settings (defaults if None).
-        weights: Cost weights shared by both controllers (defaults if None).
-        return_trajectories: Also return ``(metrics, preview_trajectory, qp_trajectory)``.
+        preview: The preview controller; built from ``reference.params`` and ``weights`` if None.
+            A :class:`QpParameters` here is taken as ``qp`` (``compare_generators(ref, qp_params)``).
+        qp: The QP controller, or its settings (defaults if None).
+        weights: Cost weights of the controllers built here (defaults if None).
+        return_trajectories: Also return the two trajectories.
 
     Returns:
         ``{"preview": M, "qp": M, "com_max_difference": m, "zmp_max_difference": m}`` where each
         ``M`` has ``zmp_tracking_max`` [m], ``zmp_margin_min`` [m] (signed distance from the ZMP
         to its polygon's boundary, positive inside), ``cycle_time_median`` and
         ``cycle_time_p99`` [s]; differences are the largest absolute coordinate differences [m].
+        With ``return_trajectories``: ``(metrics, [preview_trajectory, qp_trajectory])``.
+        Preview control is run one :meth:`~mpcwalk.preview.PreviewController.step` per sample
+        so that its cycles are timed like the QP's.
     """
+    if isinstance(preview, QpParameters):
+        preview, qp = None, preview
     params = reference.params
     weights = weights or PreviewWeights()
-    gains = compute_gains(params.com_height, params.sampling_period, params.preview_time,
-                          params.gravity, weights)
-    preview = run_generator(PreviewStreaming(PreviewController(gains)), reference)
-    qp = QpWalkingMpc(params, qp_params, weights).run(reference)
-    metrics = comparison_metrics(preview, qp, reference)
-    return (metrics, preview, qp) if return_trajectories else metrics
-
-
-def example_plan(step_count: int = 3, step_length: float = 0.2, turn: float = 0.0,
-                 step_width: float | None = None,
-                 params: WalkingParameters | None = None) -> FootstepPlan:
-    """A walk for examples, tests and benchmarks, built directly as support feet.
-
-    From the standing feet (``feet_spacing`` apart, CoM at the origin), ``step_count`` landings
-    of ``(step_length, +-step_width, turn)`` [m, m, rad], each in the previous support's frame,
-    the first support being the right foot; then the feet side by side.
-
-    Args:
-        step_count: Number of landings before the closing step.
-        step_length: Forward distance between successive supports [m].
-        turn: Change of yaw at every landing [rad].
-        step_width: Lateral distance between successive supports [m] (``feet_spacing`` if None).
-        params: Walking parameters (for ``feet_spacing``).
-    """
-    params = params or WalkingParameters()
-    width = params.feet_spacing if step_width is None else step_width
-    half = params.feet_spacing / 2
-    left, right = Footstep(0.0, half, 0.0, Side.LEFT), Footstep(0.0, -half, 0.0, Side.RIGHT)
-    supports = [right]
-    for _ in range(step_count):
-        previous = supports[-1]
-        side = previous.side.other
-        supports.append(previous.relative(step_length, side.sign * width, turn, side))
-    last = supports[-1]
-    side = last.side.other
-    supports.append(last.relative(0.0, side.sign * params.feet_spacing, 0.0, side))
-    return FootstepPlan(left, right, tuple(supports))
-
-
-def example_violating_plan(step_length: float = 0.2, step_width: float = 0.4, turn: float = 0.3,
-                           step_count: int = 4) -> tuple[FootstepPlan, WalkingParameters]:
-    """A walk on which preview control's ZMP leaves its support polygons and the QP's does not.
-
-    Wide, turning steps at a brisk pace with a short preview (:func:`example_plan` with
-    ``(0.2 m, 0.4 m, 0.3 rad)`` steps, within the default
-    :class:`~mpcwalk.params.FeasibilityLimits`): 0.6 s single support, 0.02 s double support,
-    0.8 s preview. Preview control's ZMP leaves the support foot by 14.7 mm just after the
-    second landing (t = 2.035 s).
-
-    Returns:
-        The plan and the walking parameters.
-    """
-    params = WalkingParameters(preview_time=0.8, single_support_time=0.6)
-    return example_plan(step_count, step_length, turn, step_width, params), params
-
-
-def example_violating_reference() -> ZmpReference:
-    """The ZMP reference of :func:`example_violating_plan` with its default arguments."""
-    plan, params = example_violating_plan()
-    return zmp_reference(plan, params)
+    if preview is None:
+        preview = PreviewController(compute_gains(params.com_height, params.sampling_period,
+                                                  params.preview_time, params.gravity, weights))
+    if qp is None or isinstance(qp, QpParameters):
+        qp = QpWalkingMpc(params, qp, weights)
+    preview_trajectory = run_generator(PreviewStreaming(preview), reference)
+    qp_trajectory = qp.run(reference)
+    metrics = comparison_metrics(preview_trajectory, qp_trajectory, reference)
+    return (metrics, [preview_trajectory, qp_trajectory]) if return_trajectories else metrics

@@ -21,11 +21,14 @@ from mpcwalk.mpc import (
 )
 from mpcwalk.params import WalkingParameters
 from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.qp.problem import QpProblem
+from mpcwalk.qp.condensed import QpProblem
 from mpcwalk.reference import zmp_reference
 
 # Phases that are whole numbers of 0.1 s MPC periods (Herdt 2010 timing).
 ALIGNED = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)
+# Phases that start between MPC samples (0.15 s double support).
+MISALIGNED = WalkingParameters(single_support_time=0.65, double_support_time=0.15,
+                               final_phase_time=1.0)
 
 
 def _states_of(trajectory):
@@ -38,7 +41,7 @@ def test_unconstrained_qp_equals_preview_control_on_a_turning_walk():
     reference = zmp_reference(example_plan(3, 0.2, 0.3, params=params), params)
     qp_params = QpParameters(period=params.sampling_period, horizon_time=params.preview_time,
                              constrained=False)
-    metrics, preview, qp = compare_generators(reference, qp_params, return_trajectories=True)
+    metrics, (preview, qp) = compare_generators(reference, qp_params, return_trajectories=True)
     assert metrics["com_max_difference"] <= 1e-6
     assert metrics["zmp_max_difference"] <= 1e-5
     # The streamed preview trajectory is PreviewController.run's.
@@ -67,7 +70,9 @@ def test_qp_keeps_the_zmp_inside_where_preview_control_leaves_it():
     plan, params = example_violating_plan()
     check_feasibility(plan, params)
     reference = zmp_reference(plan, params)
-    metrics = compare_generators(reference, QpParameters(period=0.02, horizon_time=0.8))
+    gains = compute_gains(params.com_height, params.sampling_period, params.preview_time)
+    qp = QpWalkingMpc(params, QpParameters(period=0.02, horizon_time=0.8))
+    metrics = compare_generators(reference, PreviewController(gains), qp)  # the CLI's call
     assert metrics["preview"]["zmp_margin_min"] < -0.01
     assert metrics["qp"]["zmp_margin_min"] >= -1e-6
     json.dumps(metrics)  # the CLI prints it
@@ -148,8 +153,9 @@ def test_zmp_margin_is_the_signed_distance_to_each_sample_polygon():
                                                                   reference.polygon(k)))
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
+    params=st.sampled_from([ALIGNED, MISALIGNED]),
     step_count=st.integers(1, 3),
     step_length=st.floats(-0.1, 0.3),
     step_width=st.floats(0.17, 0.3),
@@ -157,16 +163,16 @@ def test_zmp_margin_is_the_signed_distance_to_each_sample_polygon():
     margin=st.floats(0.0, 0.03),
     cost=st.sampled_from(["preview", "herdt"]),
 )
-def test_qp_zmp_stays_inside_every_polygon_at_every_sample(step_count, step_length, step_width,
-                                                           turn, margin, cost):
+def test_qp_zmp_stays_inside_every_polygon_at_every_sample(params, step_count, step_length,
+                                                           step_width, turn, margin, cost):
     """Key samples + acceleration bound: inside the shrunk polygon at every 5 ms sample."""
-    plan = example_plan(step_count, step_length, turn, step_width, ALIGNED)
+    plan = example_plan(step_count, step_length, turn, step_width, params)
     try:
-        check_feasibility(plan, ALIGNED)
+        check_feasibility(plan, params)
     except FootstepError:
         assume(False)
-    reference = zmp_reference(plan, ALIGNED)
+    reference = zmp_reference(plan, params)
     qp_params = QpParameters(cost=cost, jerk_weight=1e-3, zmp_margin=margin)
-    trajectory = QpWalkingMpc(ALIGNED, qp_params).run(reference)
+    trajectory = QpWalkingMpc(params, qp_params).run(reference)
     assert zmp_margin(trajectory, reference).min() >= margin - 1e-6
     assert set(trajectory.diagnostics["statuses"]) == {"PROXQP_SOLVED"}

@@ -7,7 +7,7 @@ import mpcwalk.qp.workspace as workspace_module
 from mpcwalk.errors import NoSolutionFound
 from mpcwalk.mpc import QpParameters, QpWalkingMpc, example_plan
 from mpcwalk.params import WalkingParameters
-from mpcwalk.qp.problem import QpProblem
+from mpcwalk.qp.condensed import QpProblem
 from mpcwalk.qp.workspace import ProxsuiteWorkspace
 from mpcwalk.reference import zmp_reference
 

@@ -164,9 +164,10 @@ class QpsolversBackend(CondensedBackend):
             ok, primal, dual, why = check_solution(problem, x, None, None,
                                                    self.qp_params.residual_tolerance)
             if ok:
+                solve_time = time.perf_counter() - start - build_time
                 solution = QpSolution(True, x, np.zeros(len(problem.b)), np.zeros(len(problem.u)),
-                                      self.condensed.jerks(x, cycle), status, self.name, build_time, time.perf_counter() - start
-                                      - build_time, bool(rejected), rejected, 0, primal, dual)
+                                      self.condensed.jerks(x, cycle), status, self.name, build_time,
+                                      solve_time, bool(rejected), rejected, 0, primal, dual)
                 return self._keep(cycle, solution)
             reason = why if status != "SOLVER_ERROR" else reason
             rejected = f"{status} ({reason})"

@@ -11,9 +11,11 @@ axes, linked by the cart-table at the MPC period (closed-form matrices of
 
 the ZMP at fine step ``j = i m + l`` (``1 <= l <= m``) is ``C (A_{lT} X_i + B_{lT} U_i)``, and the
 cost is written directly on ``X`` and ``U`` (no change of variables). The QP is handed to
-``casadi.qpsol`` with the plugin ``qp_params.casadi_plugin`` (``qpoases`` by default; ``osqp``,
-``qrqp``, ``proxqp``, ``highs``, ... are bundled with the wheel). It serves as a cross-check of
-:mod:`mpcwalk.qp.condensed`.
+``casadi.qpsol`` with the plugin ``qp_params.casadi_plugin``: ``qrqp`` (casadi's own active-set
+solver) by default; ``qpoases``, ``osqp``, ``proxqp``, ``highs``, ``daqp``, ``hpipm`` ... are
+bundled with the casadi 3.8 wheel. It serves as a cross-check of :mod:`mpcwalk.qp.condensed`.
+A failure raises :class:`~mpcwalk.errors.NoSolutionFound` whose ``problem`` is the dict of
+``qpsol`` arguments (``p``, ``lbg``, ``ubg``).
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ from .condensed import CondensedQp
 from .params import CostKind, QpParameters, TerminalCondition
 from .problem import CycleData
 from .solution import QpSolution
-
 
 #: Options of the casadi QP plugins for about 1e-9 accuracy and no printing.
 _PLUGIN_OPTIONS = {

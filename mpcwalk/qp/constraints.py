@@ -69,7 +69,8 @@ class PolygonTable:
             try:
                 normals, offsets = halfplanes(polygon)
             except ValueError as error:
-                raise NoSolutionFound("DEGENERATE_POLYGON", None, polygon, f"phase {index}: {error}") from error
+                raise NoSolutionFound("DEGENERATE_POLYGON", None, polygon,
+                                      f"phase {index}: {error}") from error
             area = 0.5 * np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1)
                                 - np.roll(polygon[:, 0], -1) * polygon[:, 1])
             if len(polygon) < 3 or area <= 1e-12:
@@ -137,7 +138,7 @@ class ConstraintMaps:
 
     def free_state(self, cycle: CycleData) -> np.ndarray:
         """``(3, 2)`` end state with ``v = 0``."""
-        return self.end_state @ cycle.com_state + np.outer(self.end_previous, cycle.previous_jerk)
+        return self.end_state @ cycle.com_state + (self.end_previous[:, None] * cycle.previous_jerk)
 
 
 def zmp_rows(maps: ConstraintMaps, cycle: CycleData) -> tuple[np.ndarray, np.ndarray]:
@@ -149,7 +150,7 @@ def zmp_rows(maps: ConstraintMaps, cycle: CycleData) -> tuple[np.ndarray, np.nda
     rows = cycle.constraint_steps - 1
     zmp_input = maps.zmp_input[rows]  # (S, N)
     free_zmp = (maps.zmp_state[rows] @ cycle.com_state
-                + np.outer(maps.zmp_previous[rows], cycle.previous_jerk))  # (S, 2)
+                + (maps.zmp_previous[rows][:, None] * cycle.previous_jerk))  # (S, 2)
     normals = cycle.normals
     matrix = np.concatenate(
         [normals[:, :, 0, None] * zmp_input[:, None, :], normals[:, :, 1, None] * zmp_input[:, None, :]],
@@ -169,7 +170,7 @@ def acceleration_rows(maps: ConstraintMaps, cycle: CycleData):
     matrix = np.zeros((2 * n, 2 * n))
     matrix[:n, :n] = matrix[n:, n:] = maps.acceleration_input
     free = (maps.acceleration_state @ cycle.com_state
-            + np.outer(maps.acceleration_previous, cycle.previous_jerk)).T.reshape(-1)
+            + (maps.acceleration_previous[:, None] * cycle.previous_jerk)).T.reshape(-1)
     limit = cycle.acceleration_limit
     return matrix, -limit - free, limit - free
 

@@ -15,7 +15,7 @@ from ..errors import ParameterError
 from ..params import _check_finite, samples_in
 
 
-class CostKind(str, enum.Enum):
+class CostKind(enum.StrEnum):
     """Which cost the QP minimises.
 
     ``PREVIEW`` is Kajita's preview-control cost (Kajita 2003, seed equation 2.16) on jerk
@@ -27,7 +27,7 @@ class CostKind(str, enum.Enum):
     HERDT = "herdt"
 
 
-class TerminalCondition(str, enum.Enum):
+class TerminalCondition(enum.StrEnum):
     """Optional condition on the last predicted state.
 
     ``NONE``: nothing. ``CAPTURE_POINT``: the capture point (divergent component of motion)
@@ -41,7 +41,7 @@ class TerminalCondition(str, enum.Enum):
     STOP = "stop"
 
 
-class ConstraintSampling(str, enum.Enum):
+class ConstraintSampling(enum.StrEnum):
     """Where the ZMP constraints are imposed in the horizon (see :mod:`mpcwalk.qp.sampling`).
 
     ``KEY_SAMPLES`` (default): at the MPC samples, at ``points_per_period - 1`` samples inside
@@ -91,8 +91,8 @@ class QpParameters:
         terminal: ``'none'``, ``'capture_point'`` or ``'stop'``, see :class:`TerminalCondition`.
         solver: ``'proxsuite'`` (persistent dense workspace), ``'casadi'`` (sparse multiple
             shooting through ``casadi.conic``) or the name of any installed qpsolvers back end.
-        casadi_plugin: casadi QP plugin used when ``solver == 'casadi'`` (``'qrqp'``, the default, casadi's own active-set solver; ``'qpoases'``, ``'osqp'``,
-            ``'qrqp'``, ...).
+        casadi_plugin: casadi QP plugin used when ``solver == 'casadi'``: ``'qrqp'`` (default,
+            casadi's own active-set solver), ``'qpoases'``, ``'osqp'``, ``'proxqp'``, ...
         warm_start: Warm-start each cycle from the shifted previous solution (primal and dual).
         eps_abs: Absolute tolerance of the solver on the primal and dual residuals.
         eps_rel: Relative tolerance of the solver.

@@ -201,14 +201,16 @@ class LeastSquaresCost:
         """``(R, 2)`` offsets ``r_0`` of both axes for one cycle."""
         from_state, from_previous, from_reference, constant = self._offset_terms
         return (np.einsum("rb,bd->rd", from_state, cycle.com_state)
-                + np.outer(from_previous, cycle.previous_jerk)
+                + (from_previous[:, None] * cycle.previous_jerk)
                 + from_reference @ cycle.zmp_reference + constant)
 
     def gradient(self, cycle: CycleData) -> np.ndarray:
-        """``(N, 2)`` linear term of both axes (``gradient_map @ r_0``, with the products by
-        ``gradient_map`` made once)."""
+        """``(N, 2)`` linear term of both axes.
+
+        It is ``gradient_map @ r_0``, with the products by ``gradient_map`` made once.
+        """
         from_state, from_previous, from_reference, constant = self._gradient_terms
-        return (from_state @ cycle.com_state + np.outer(from_previous, cycle.previous_jerk)
+        return (from_state @ cycle.com_state + (from_previous[:, None] * cycle.previous_jerk)
                 + from_reference @ cycle.zmp_reference + constant)
 
     @functools.cached_property
@@ -222,12 +224,12 @@ class LeastSquaresCost:
 
     def jerks(self, variables: np.ndarray, previous_jerk: np.ndarray) -> np.ndarray:
         """``(N, 2)`` jerks [m/s^3] from ``(N, 2)`` decision variables."""
-        return self.input_matrix @ variables + np.outer(self.previous_input, previous_jerk)
+        return self.input_matrix @ variables + (self.previous_input[:, None] * previous_jerk)
 
     def variables(self, jerks: np.ndarray, previous_jerk: np.ndarray) -> np.ndarray:
         """``(N, 2)`` decision variables of ``(N, 2)`` jerks (inverse of :meth:`jerks`)."""
         return np.linalg.solve(self.input_matrix,
-                               jerks - np.outer(self.previous_input, previous_jerk))
+                               jerks - (self.previous_input[:, None] * previous_jerk))
 
 
 def _finish(matrix_of_jerks, weight_root, kind, terms) -> LeastSquaresCost:
@@ -295,63 +297,3 @@ def herdt_cost(pred: Prediction, qp_params: QpParameters) -> LeastSquaresCost:
         [qp_params.jerk_weight, qp_params.zmp_centering_weight, qp_params.com_velocity_weight], n)))
     terms = (from_state, np.zeros(rows), from_reference, constant)
     return _finish(matrix, weight, CostKind.HERDT, terms)
-
-
-@dataclass(frozen=True)
-class QpProblem:
-    """One condensed QP: ``min 1/2 z^T H z + g^T z`` s.t. ``A z = b``, ``l <= C z <= u``.
-
-    ``z = (w_x, w_y)`` stacks the (whitened) decision variables of both axes; the jerks are
-    :meth:`LeastSquaresCost.jerks` of them. Rows of ``C`` with ``u = +inf``
-    are padding (unused polygon edges).
-
-    Attributes:
-        H: ``(n, n)`` Hessian.
-        g: ``(n,)`` linear term.
-        A: ``(n_eq, n)`` equality matrix.
-        b: ``(n_eq,)`` equality vector.
-        C: ``(n_in, n)`` inequality matrix.
-        l: ``(n_in,)`` lower bounds (``-inf``).
-        u: ``(n_in,)`` upper bounds.
-    """
-
-    H: np.ndarray
-    g: np.ndarray
-    A: np.ndarray
-    b: np.ndarray
-    C: np.ndarray
-    l: np.ndarray  # noqa: E741
-    u: np.ndarray
-
-    def primal_residual(self, z: np.ndarray) -> float:
-        """Largest violation of the constraints by ``z`` (0 if feasible)."""
-        violation = 0.0
-        if len(self.b):
-            violation = float(np.max(np.abs(self.A @ z - self.b)))
-        if len(self.u):
-            cz = self.C @ z
-            violation = max(violation, float(np.max(np.maximum(cz - self.u, self.l - cz), initial=0)))
-        return violation
-
-    def dual_residual(self, z: np.ndarray, y: np.ndarray, w: np.ndarray) -> float:
-        """``|H z + g + A^T y + C^T w|_inf`` relative to the size of its terms."""
-        terms = [self.H @ z, self.g, self.A.T @ y, self.C.T @ w]
-        scale = max(1.0, *(float(np.max(np.abs(t), initial=0.0)) for t in terms))
-        return float(np.max(np.abs(sum(terms)))) / scale
-
-    def to_qpsolvers(self):
-        """The same problem as a :class:`qpsolvers.Problem` (``G z <= h``, padding rows dropped)."""
-        import qpsolvers
-
-        upper, lower = np.isfinite(self.u), np.isfinite(self.l)
-        g_rows = np.vstack([self.C[upper], -self.C[lower]])
-        h = np.concatenate([self.u[upper], -self.l[lower]])
-        return qpsolvers.Problem(
-            P=np.array(self.H), q=np.array(self.g), G=g_rows if len(h) else None,
-            h=h if len(h) else None,
-            A=np.array(self.A) if len(self.b) else None, b=np.array(self.b) if len(self.b) else None,
-        )
-
-    def save(self, path: str) -> None:
-        """Write the matrices to an ``.npz`` file."""
-        np.savez(path, H=self.H, g=self.g, A=self.A, b=self.b, C=self.C, l=self.l, u=self.u)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .problem import QpProblem
+from .condensed import QpProblem
 
 
 @dataclass(frozen=True)
