@@ -136,7 +136,8 @@ class QpWalkingMpc:
         self.backend = make_backend(qp_params.solver, self.condensed, qp_params)
         if hasattr(self.backend, "configure_preview"):
             self.backend.configure_preview(self.weights, riccati)
-        self._layout: tuple | None = None
+        self._layout: list | None = None
+        self._mpc_offsets = self.cycle_samples * np.arange(self.period_count + 1)
 
     def describe(self) -> dict[str, Any]:
         """Settings recorded in the trajectory's diagnostics."""
@@ -192,31 +193,74 @@ class QpWalkingMpc:
             self.check_reference(reference)
             starts = np.array([phase.start_sample for phase in reference.schedule.phases])
             table = PolygonTable.from_reference(reference)
-            self._layout = [reference, table, starts, self.sampler.capacity(starts)]
+            # |n_x| + |n_y| of every phase's rows, for the interpolation shrink.
+            norm_sums = np.abs(table.normals).sum(axis=2)
+            self._layout = [reference, table, starts, self.sampler.capacity(starts), norm_sums]
+            workspace = getattr(self.backend, "workspace", None)
+            if workspace is not None and self.condensed.constrained:
+                rows = self._row_bound(table, starts)
+                workspace.row_capacity = max(workspace.row_capacity or 0, rows)
         return self._layout
+
+    def _row_bound(self, table: PolygonTable, starts: np.ndarray) -> int:
+        """Upper bound on the constraining (finite) inequality rows of any cycle of a reference.
+
+        A cycle at ``k`` constrains the polygon edges of ``k + j`` for ``j`` in the sampler's
+        fixed steps, plus the last and first samples of the phases starting in ``(k, k + N m]``
+        (:meth:`KeySampler.steps`); the bound counts both sets for every ``k``, then adds the
+        acceleration and terminal rows.
+        """
+        edges = np.isfinite(table.offsets).sum(axis=1)[table.phase_index]  # (K,) per sample
+        count = len(edges)
+        fine = self.prediction.fine_count
+        sampler = self.sampler
+        keyed = sampler.bounds_acceleration
+        fixed = sampler._grid if keyed else sampler.steps(0, np.zeros(0, dtype=int))
+        samples = np.arange(count)
+        total = edges[np.minimum(samples[:, None] + fixed[None, :], count - 1)].sum(axis=1)
+        if keyed:
+            boundary = np.zeros(count + fine + 1, dtype=np.int64)
+            inside = starts[(starts > 0) & (starts < count)]
+            boundary[inside] = edges[inside - 1] + edges[inside]
+            cumulative = np.concatenate([[0], np.cumsum(boundary)])
+            total = total + cumulative[samples + fine + 1] - cumulative[samples + 1]
+        rows = int(total.max(initial=0))
+        if self.condensed.bounds_acceleration:
+            rows += self.condensed.variable_count
+        if self.condensed.terminal is TerminalCondition.CAPTURE_POINT:
+            rows += table.edge_count
+        return rows
 
     def cycle_data(self, state: QpState, reference: ZmpReference) -> CycleData:
         """The data of the cycle at ``state.sample`` (reference held past its end)."""
         k, last = state.sample, reference.sample_count - 1
         layout = self._reference_layout(reference)
-        _, table, starts, capacity = layout
-        mpc_samples = np.minimum(k + self.cycle_samples * np.arange(self.period_count + 1), last)
-        steps = self.sampler.steps(k, starts)
-        layout[3] = capacity = max(capacity, len(steps))
+        _, table, starts, capacity, norm_sums = layout
+        mpc_samples = np.minimum(k + self._mpc_offsets, last)
+        steps, coefficients = self.sampler.steps_and_coefficients(k, starts)
+        count = len(steps)
+        layout[3] = capacity = max(capacity, count)
         margin = self.qp_params.zmp_margin
-        normals, offsets = table.at(k + steps, margin)
+        phase_index = table.phase_index
+        final = len(phase_index) - 1
+        phases = phase_index[np.minimum(k + steps, final)]
+        edges = table.normals.shape[1]
+        all_steps = np.full(capacity, self.prediction.fine_count)
+        all_steps[:count] = steps
+        normals = np.zeros((capacity, edges, 2))
+        normals[:count] = table.normals[phases]
+        offsets = np.full((capacity, edges), np.inf)
         limit = np.inf
         if self.sampler.bounds_acceleration:
             limit = max(self.qp_params.max_com_acceleration, float(np.abs(state.com_state[2]).max()))
-            shrink = self.sampler.margin_coefficients(steps)[:, None] * limit
-            offsets = offsets - shrink * np.abs(normals).sum(axis=2)
-        padding = capacity - len(steps)
-        steps = np.concatenate([steps, np.full(padding, self.prediction.fine_count)])
-        normals = np.concatenate([normals, np.zeros((padding, *normals.shape[1:]))])
-        offsets = np.concatenate([offsets, np.full((padding, offsets.shape[1]), np.inf)])
-        end_normals, end_offsets = table.at(np.array([k + self.prediction.fine_count]), margin)
+            shrink = coefficients[:, None] * limit
+            offsets[:count] = (table.offsets[phases] - margin) - shrink * norm_sums[phases]
+        else:
+            offsets[:count] = table.offsets[phases] - margin
+        end_phase = phase_index[min(k + self.prediction.fine_count, final)]
         return CycleData(k, state.com_state, state.previous_jerk, reference.zmp[mpc_samples],
-                         steps, normals, offsets, end_normals[0], end_offsets[0], limit)
+                         all_steps, normals, offsets, table.normals[end_phase],
+                         table.offsets[end_phase] - margin, limit)
 
     def solve(self, state: QpState, reference: ZmpReference) -> QpSolution:
         """Solve the QP of one cycle (without advancing)."""

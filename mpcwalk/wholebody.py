@@ -27,6 +27,7 @@ walk modes (seed table 3.1) and the arm swing are in :mod:`mpcwalk.arm_swing`.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import xml.etree.ElementTree as ElementTree
@@ -171,10 +172,16 @@ class JointTrajectory:
         return self.q[:, 7 + self.joint_names.index(name)]
 
 
+@functools.cache
+def _pin():
+    """``pinocchio``, imported once (``_optional.pinocchio`` goes through importlib each call)."""
+    return _optional.pinocchio()
+
+
 def _pose(row: np.ndarray) -> np.ndarray:
     """4x4 transform of a ``x, y, z, roll, pitch, yaw`` row (``R = Rz Ry Rx``)."""
     transform = np.eye(4)
-    transform[:3, :3] = _optional.pinocchio().rpy.rpyToMatrix(*row[3:6])
+    transform[:3, :3] = _pin().rpy.rpyToMatrix(*row[3:6])
     transform[:3, 3] = row[:3]
     return transform
 
@@ -182,7 +189,7 @@ def _pose(row: np.ndarray) -> np.ndarray:
 def _heading(yaw_a: float, yaw_b: float) -> np.ndarray:
     """Rotation about z by the mean of two yaws [rad]."""
     yaw = math.atan2(math.sin(yaw_a) + math.sin(yaw_b), math.cos(yaw_a) + math.cos(yaw_b))
-    return _optional.pinocchio().rpy.rpyToMatrix(0.0, 0.0, yaw)
+    return _pin().rpy.rpyToMatrix(0.0, 0.0, yaw)
 
 
 def _axes(selection: tuple[bool, ...]) -> str:
@@ -327,8 +334,13 @@ class WholeBodyGenerator:
         swing = self._add_walking_tasks(solver)
         count = trajectory.sample_count
         q, solve_time = np.empty((count, self.model.nq)), np.empty(count)
-        foot_position, foot_orientation = np.empty((count, 2)), np.empty((count, 2))
-        com_error = np.empty(count)
+        # Errors are gathered per sample and reduced to norms after the loop.
+        foot_offsets, foot_rotations = np.empty((count, 2, 3)), np.empty((count, 2, 3))
+        com_reached = np.empty((count, 3))
+        com_target = tasks.com_target
+        log3 = _pin().log3
+        foot_frames = [self.frames[f"{side}_foot"] for side in SIDES]
+        get_frame, com_world = robot.get_T_world_frame, robot.com_world
         samples: Any = range(count)
         if progress:
             from tqdm import tqdm  # noqa: PLC0415
@@ -342,17 +354,19 @@ class WholeBodyGenerator:
             iterate(p.iterations_per_sample, k)
             solve_time[k] = time.perf_counter() - start
             q[k] = robot.state.q
-            for index, side in enumerate(SIDES):
-                reached = robot.get_T_world_frame(self.frames[f"{side}_foot"])
+            for index in range(2):
+                reached = get_frame(foot_frames[index])
                 target = tasks.feet[index].T_world_frame
-                foot_position[k, index] = np.linalg.norm(reached[:3, 3] - target[:3, 3])
-                foot_orientation[k, index] = np.linalg.norm(
-                    _optional.pinocchio().log3(target[:3, :3].T @ reached[:3, :3]))
-            com_error[k] = np.linalg.norm(robot.com_world() - tasks.com_target[k])
+                foot_offsets[k, index] = reached[:3, 3] - target[:3, 3]
+                foot_rotations[k, index] = log3(target[:3, :3].T @ reached[:3, :3])
+            com_reached[k] = com_world()
+        foot_position = np.linalg.norm(foot_offsets, axis=2)
+        foot_orientation = np.linalg.norm(foot_rotations, axis=2)
+        com_error = np.linalg.norm(com_reached - com_target, axis=1)
         return JointTrajectory(
             time=np.asarray(trajectory.time, dtype=float).copy(), q=q,
             joint_names=self.joint_names, robot=self.description.name, sampling_period=period,
-            com_target=tasks.com_target, foot_position_error=foot_position,
+            com_target=com_target, foot_position_error=foot_position,
             foot_orientation_error=foot_orientation, com_error=com_error, solve_time=solve_time)
 
 

@@ -41,17 +41,26 @@ class QpProblem:
         """Largest violation of the constraints by ``z`` (0 if feasible)."""
         violation = 0.0
         if len(self.b):
-            violation = float(np.max(np.abs(self.A @ z - self.b)))
+            violation = float(np.abs(self.A @ z - self.b).max())
         if len(self.u):
             cz = self.C @ z
-            violation = max(violation, float(np.max(np.maximum(cz - self.u, self.l - cz), initial=0)))
+            violation = max(violation, float(np.maximum(cz - self.u, self.l - cz).max()), 0.0)
         return violation
 
     def dual_residual(self, z: np.ndarray, y: np.ndarray, w: np.ndarray) -> float:
         """``|H z + g + A^T y + C^T w|_inf`` relative to the size of its terms."""
-        terms = [self.H @ z, self.g, self.A.T @ y, self.C.T @ w]
-        scale = max(1.0, *(float(np.max(np.abs(t), initial=0.0)) for t in terms))
-        return float(np.max(np.abs(sum(terms)))) / scale
+        terms = [self.H @ z, self.g]
+        if len(self.b):  # an empty A^T y is zero: it changes neither the sum nor the scale
+            terms.append(self.A.T @ y)
+        if len(self.u):
+            terms.append(self.C.T @ w)
+        scale, total = 1.0, terms[0]
+        for index, term in enumerate(terms):
+            if term.size:
+                scale = max(scale, float(np.abs(term).max()))
+            if index:
+                total = total + term
+        return float(np.abs(total).max(initial=0.0)) / scale
 
     def to_qpsolvers(self):
         """The same problem as a :class:`qpsolvers.Problem` (``G z <= h``, padding rows dropped)."""
@@ -138,9 +147,9 @@ class CondensedQp:
         zmp_input = maps.zmp_input[rows]  # (S, N)
         free_zmp = (maps.zmp_state[rows] @ cycle.com_state
                     + (maps.zmp_previous[rows][:, None] * cycle.previous_jerk))  # (S, 2)
-        blocks = c[:zmp_count].reshape(steps, edges, 2, n // 2)
-        np.multiply(normals[:, :, 0, None], zmp_input[:, None, :], out=blocks[:, :, 0, :])
-        np.multiply(normals[:, :, 1, None], zmp_input[:, None, :], out=blocks[:, :, 1, :])
+        # Row (s, e) is (n_x C Gamma_s, n_y C Gamma_s): one product over (s, (e, axis), N).
+        np.multiply(normals.reshape(steps, 2 * edges)[:, :, None], zmp_input[:, None, :],
+                    out=c[:zmp_count].reshape(steps, 2 * edges, n // 2))
         l[:zmp_count] = -np.inf
         np.subtract(cycle.offsets, np.einsum("sed,sd->se", normals, free_zmp),
                     out=u[:zmp_count].reshape(steps, edges))

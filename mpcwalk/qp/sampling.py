@@ -57,6 +57,7 @@ class KeySampler:
                                    * samples_per_period / qp_params.points_per_period).astype(int))
         inner = inner[(inner > 0) & (inner < samples_per_period)]
         self._grid = np.union1d(mpc, (mpc[:, None] - samples_per_period + inner[None, :]).ravel())
+        self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     @property
     def bounds_acceleration(self) -> bool:
@@ -85,6 +86,29 @@ class KeySampler:
         ends = np.concatenate([boundaries - 1, boundaries])
         ends = ends[(ends >= 1) & (ends <= self.fine_count)]
         return np.union1d(self._grid, ends)
+
+    def steps_and_coefficients(self, sample: int,
+                               phase_starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`steps` and their :meth:`margin_coefficients` (read-only arrays).
+
+        Both only depend on where the phase boundaries fall in the horizon, so they are cached
+        on those offsets: a walk has few distinct patterns.
+        """
+        starts = np.asarray(phase_starts)
+        if self.strategy is ConstraintSampling.KEY_SAMPLES and self.m > 1:
+            key = (starts[(starts > sample) & (starts <= sample + self.fine_count)] - sample).tobytes()
+        else:
+            key = b""
+        cached = self._cache.get(key)
+        if cached is None:
+            if len(self._cache) >= 1024:
+                self._cache.clear()
+            steps = self.steps(sample, starts)
+            coefficients = self.margin_coefficients(steps)
+            for array in (steps, coefficients):
+                array.setflags(write=False)
+            cached = self._cache[key] = (steps, coefficients)
+        return cached
 
     def margin_coefficients(self, steps: np.ndarray) -> np.ndarray:
         """``(S,)`` coefficients ``dt^2 / 8`` [s^2] of each step's longer interval with samples inside.
