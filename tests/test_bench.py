@@ -91,7 +91,8 @@ def test_native_output_goes_to_stderr(capfd):
 
 @pytest.fixture(scope="module")
 def peer_setup():
-    pytest.importorskip("placo")
+    import placo  # noqa: F401
+
     from mpcwalk.bench import default_walk
     from mpcwalk.peer import PlacoPeer, peer_walking_parameters
 
@@ -101,7 +102,8 @@ def peer_setup():
 
 
 def test_placo_parameters_follow_mpcwalk_timing():
-    pytest.importorskip("placo")
+    import placo  # noqa: F401
+
     from mpcwalk.peer import peer_walking_parameters, placo_parameters
 
     params = peer_walking_parameters(WalkingParameters())
@@ -143,7 +145,8 @@ def test_replanning_supports_and_receding_run(peer_setup):
 
 
 def test_replanning_exactly_at_a_support_start():
-    pytest.importorskip("placo")
+    import placo  # noqa: F401
+
     from mpcwalk.bench import bench_parameters, default_walk
     from mpcwalk.peer import PlacoPeer, peer_walking_parameters
 
@@ -157,7 +160,7 @@ def test_replanning_exactly_at_a_support_start():
 
 
 def test_export_problems_writes_qpsolvers_files(tmp_path):
-    qpsolvers = pytest.importorskip("qpsolvers")
+    import qpsolvers
     export = _script("export_problems")
     paths = export.export(tmp_path, every=2, limit=2)
     assert [p.name for p in paths] == ["mpcwalk_default_cycle_000.npz", "mpcwalk_default_cycle_002.npz"]
