@@ -205,11 +205,15 @@ def _sparse(problem):
 
 
 def make_backend(solver: str, condensed: CondensedQp, qp_params: QpParameters):
-    """The back end named ``solver``: ``'proxsuite'``, ``'casadi'`` or a qpsolvers name."""
+    """The back end named ``solver``: ``'proxsuite'``, ``'casadi'``, ``'daqp-direct'``, qpsolvers'."""
     if solver == "proxsuite":
         return ProxsuiteBackend(condensed, qp_params)
     if solver == "casadi":
         from .casadi_backend import CasadiBackend
 
         return CasadiBackend(condensed, qp_params)
+    if solver == "daqp-direct":
+        from .daqp_backend import DaqpBackend
+
+        return DaqpBackend(condensed, qp_params)
     return QpsolversBackend(condensed, qp_params, solver)

@@ -90,7 +90,8 @@ class QpParameters:
             with ``m > 1`` only); it sets the polygon shrink between key samples.
         terminal: ``'none'``, ``'capture_point'`` or ``'stop'``, see :class:`TerminalCondition`.
         solver: ``'proxsuite'`` (persistent dense workspace), ``'casadi'`` (sparse multiple
-            shooting through ``casadi.conic``) or the name of any installed qpsolvers back end.
+            shooting through ``casadi.conic``), ``'daqp-direct'`` (a persistent ``daqp.Model``,
+            :mod:`mpcwalk.qp.daqp_backend`) or the name of any installed qpsolvers back end.
         casadi_plugin: casadi QP plugin used when ``solver == 'casadi'``: ``'qrqp'`` (default,
             casadi's own active-set solver), ``'qpoases'``, ``'osqp'``, ``'proxqp'``, ...
         warm_start: Warm-start each cycle from the shifted previous solution (primal and dual).
