@@ -224,12 +224,14 @@ def qp_cycle_times(mpc, reference: ZmpReference, passes: int, cold: bool,
 
 
 def qp_backends() -> list[str]:
-    """Installed back ends: ``proxsuite``, ``casadi`` (if its module exists), qpsolvers' ones."""
+    """Installed back ends: ``proxsuite``, ``casadi``, ``daqp-direct`` (if installed), qpsolvers' ones."""
     import importlib.util
 
     names = ["proxsuite"]
     if importlib.util.find_spec("mpcwalk.qp.casadi_backend") is not None:
         names.append("casadi")
+    if importlib.util.find_spec("daqp") is not None:
+        names.append("daqp-direct")
     with contextlib.suppress(ImportError):
         import qpsolvers
 
