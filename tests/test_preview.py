@@ -41,14 +41,17 @@ def augmented(model):
     return a_aug, b_aug
 
 
+def iterated_problem(period, height, r=1e-6):
+    """Augmented matrices, stage weight and the Riccati solution by plain iteration."""
+    a_aug, b_aug = augmented(CartTable(period, height))
+    q = np.diag([1.0, 0.0, 0.0, 0.0])
+    return a_aug, b_aug, q, r, riccati_by_iteration(a_aug, b_aug, q, r)
+
+
 @pytest.mark.parametrize("period,height,preview", [(0.005, 0.814, 1.6), (0.01, 0.7, 1.0)])
 def test_gains_equal_riccati_iteration(period, height, preview):
     gains = compute_gains(height, period, preview)
-    model = CartTable(period, height)
-    a_aug, b_aug = augmented(model)
-    q = np.diag([1.0, 0.0, 0.0, 0.0])
-    r = 1e-6
-    p = riccati_by_iteration(a_aug, b_aug, q, r)
+    a_aug, b_aug, q, r, p = iterated_problem(period, height)
     s = r + b_aug @ p @ b_aug
     k = (b_aug @ p @ a_aug) / s
     np.testing.assert_allclose(gains.riccati, p, rtol=1e-9, atol=0)
@@ -67,11 +70,7 @@ def test_preview_gains_equal_finite_horizon_problem():
     """
     period, height, preview = 0.01, 0.814, 0.8
     gains = compute_gains(height, period, preview)
-    model = CartTable(period, height)
-    a_aug, b_aug = augmented(model)
-    q = np.diag([1.0, 0.0, 0.0, 0.0])
-    r = 1e-6
-    p = riccati_by_iteration(a_aug, b_aug, q, r)
+    a_aug, b_aug, q, r, p = iterated_problem(period, height)
     n = gains.preview_samples
     # X(i) = sum_{m<i} A^(i-1-m) (B du(m) + w(m)), X(0) = 0; cost sum_{i=1}^{n-1} X'QX + X(n)'PX(n) + r du^2
     powers = [np.eye(4)]
