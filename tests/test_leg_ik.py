@@ -16,13 +16,6 @@ from mpcwalk.leg_ik import (
 )
 
 
-@pytest.fixture(scope="module")
-def hrp2like():
-    description = robots.robot_description("hrp2like")
-    model = robots.load_model(description)
-    return description, model, model.createData()
-
-
 def random_base(rng) -> pin.SE3:
     rotation = pin.exp3(rng.uniform(-0.6, 0.6, 3))
     return pin.SE3(rotation, rng.uniform(-0.5, 0.5, 3) + [0.0, 0.0, 0.7])

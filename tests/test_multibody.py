@@ -18,13 +18,6 @@ from mpcwalk.multibody import (
 from mpcwalk.params import GRAVITY
 
 
-@pytest.fixture(scope="module")
-def hrp2like():
-    description = robots.robot_description("hrp2like")
-    model = robots.load_model(description)
-    return description, model, model.createData()
-
-
 def test_two_computations_agree_on_random_motion(hrp2like):
     _, model, data = hrp2like
     rng = np.random.default_rng(1)
