@@ -10,9 +10,9 @@ import time
 
 import numpy as np
 
-from mpcwalk.footsteps import FootstepPlan, standing_feet
-from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.reference import zmp_reference
+from mpcwalk.com.preview import PreviewController, compute_gains
+from mpcwalk.steps.footsteps import FootstepPlan, standing_feet
+from mpcwalk.steps.reference import zmp_reference
 
 
 def ten_step_plan() -> FootstepPlan:

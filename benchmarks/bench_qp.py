@@ -21,11 +21,11 @@ import time
 
 import numpy as np
 
-from mpcwalk.mpc import QpParameters, QpWalkingMpc, example_plan, zmp_margin
-from mpcwalk.online import PreviewStreaming, run_generator, truncate_reference
+from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, example_plan, zmp_margin
+from mpcwalk.com.online import PreviewStreaming, run_generator, truncate_reference
+from mpcwalk.com.preview import PreviewController, compute_gains
 from mpcwalk.params import WalkingParameters
-from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.reference import zmp_reference
 
 PARAMS = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)
 

@@ -5,7 +5,7 @@ Per sampling period (median and p99 over the walk):
 - preview cycle: one :meth:`PreviewController.step`;
 - IK cycle: placo's solves of one sample (``JointTrajectory.solve_time``);
 - multibody ZMP cycle: two ``pin.difference`` (the central differences) and
-  :func:`mpcwalk.multibody.multibody_zmp`;
+  :func:`mpcwalk.body.multibody.multibody_zmp`;
 - pipeline: the sum of the three for the same sample (first stage), and with the second stage
   (second preview cycle, second IK, second multibody ZMP) added.
 
@@ -28,13 +28,13 @@ import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from mpcwalk.multibody import finite_difference_motion, multibody_zmp  # noqa: E402
+from mpcwalk.body.multibody import finite_difference_motion, multibody_zmp  # noqa: E402
+from mpcwalk.body.robots import robot_description  # noqa: E402
+from mpcwalk.body.two_stage import com_correction, corrected_trajectory  # noqa: E402
+from mpcwalk.body.wholebody import WholeBodyGenerator, WholeBodyParameters  # noqa: E402
+from mpcwalk.com.preview import PreviewController, compute_gains  # noqa: E402
 from mpcwalk.params import WalkingParameters  # noqa: E402
-from mpcwalk.preview import PreviewController, compute_gains  # noqa: E402
-from mpcwalk.reference import zmp_reference  # noqa: E402
-from mpcwalk.robots import robot_description  # noqa: E402
-from mpcwalk.two_stage import com_correction, corrected_trajectory  # noqa: E402
-from mpcwalk.wholebody import WholeBodyGenerator, WholeBodyParameters  # noqa: E402
+from mpcwalk.steps.reference import zmp_reference  # noqa: E402
 from tests.cases import straight_plan  # noqa: E402
 
 

@@ -3,7 +3,7 @@
 Usage: python benchmarks/export_problems.py [--out DIR] [--every K] [--limit N]
 
 Each file is ``qpsolvers.Problem(P, q, G, h, A, b, lb, ub).save(path)`` of one cycle of
-:class:`mpcwalk.mpc.QpWalkingMpc` on the default walk (``min 1/2 x^T P x + q^T x`` s.t.
+:class:`mpcwalk.com.mpc.QpWalkingMpc` on the default walk (``min 1/2 x^T P x + q^T x`` s.t.
 ``G x <= h``, ``A x = b``; ``x`` stacks the jerks of both axes over the horizon [m/s^3]; the
 padding rows of unused polygon edges are dropped), so other solver benchmarks (qpbenchmark,
 ``Problem.load``) can read them. The cycles follow the MPC's own walk; if a cycle has no
@@ -29,8 +29,8 @@ def cycle_problems(every: int = 1, limit: int | None = None):
         limit: Stop after this many problems (None: the whole walk).
     """
     from mpcwalk.bench import default_walk
-    from mpcwalk.mpc import QpState, QpWalkingMpc
-    from mpcwalk.preview import PreviewController, compute_gains
+    from mpcwalk.com.mpc import QpState, QpWalkingMpc
+    from mpcwalk.com.preview import PreviewController, compute_gains
 
     _, params, reference = default_walk()
     mpc = QpWalkingMpc(params)

@@ -28,8 +28,8 @@ from mpcwalk.bench import (
     no_gc,
     run_benchmarks,
 )
-from mpcwalk.footsteps import stepseq
 from mpcwalk.params import WalkingParameters
+from mpcwalk.steps.footsteps import stepseq
 
 HERE = Path(__file__).resolve().parent
 #: Repetitions of every scaling measurement; the fastest is kept.
@@ -52,12 +52,12 @@ def slope(x, y) -> float | None:
 def qp_states(reference, starts: int):
     """States to start QP cycles from, spread over the walking part of the default MPC's walk
     (the preview walk if it fails)."""
-    from mpcwalk.mpc import QpState, QpWalkingMpc
+    from mpcwalk.com.mpc import QpState, QpWalkingMpc
 
     try:
         trajectory = QpWalkingMpc(reference.params).run(reference)
     except Exception:  # noqa: BLE001 - the preview walk is a fine source of states too
-        from mpcwalk.preview import PreviewController, compute_gains
+        from mpcwalk.com.preview import PreviewController, compute_gains
 
         trajectory = PreviewController(compute_gains()).run(reference)
     phases = reference.schedule.phases  # from the first ZMP shift to the last landing
@@ -70,7 +70,7 @@ def qp_states(reference, starts: int):
 def _qp_point(reference, states, period: float, horizon: float, sampling: str | None,
               budget: float):
     """Cold then warm QP cycle times from each state (the fastest of :data:`REPEATS`)."""
-    from mpcwalk.mpc import QpParameters, QpWalkingMpc
+    from mpcwalk.com.mpc import QpParameters, QpWalkingMpc
 
     extra = {"constraint_sampling": sampling} if sampling else {}
     try:
@@ -137,8 +137,8 @@ def straight_plan(steps: int, params: WalkingParameters):
 
 def scaling(quick: bool, say) -> dict:
     """QP cycle against N (fixed horizon time, fixed period) and steps; gains against preview."""
-    from mpcwalk.preview import PreviewController, compute_gains
-    from mpcwalk.reference import zmp_reference
+    from mpcwalk.com.preview import PreviewController, compute_gains
+    from mpcwalk.steps.reference import zmp_reference
 
     _, params, _ = default_walk()
     walks: dict[float, tuple] = {}
@@ -195,7 +195,7 @@ def scaling(quick: bool, say) -> dict:
 def placo_plan_time(plan, params) -> float | None:
     """One placo plan of ``plan`` [s] (timing made placo-compatible), or None without placo."""
     try:
-        from mpcwalk.peer import PlacoPeer, peer_walking_parameters
+        from mpcwalk.bench.peer import PlacoPeer, peer_walking_parameters
 
         return fastest(PlacoPeer(plan, peer_walking_parameters(params)).plan, 2)
     except Exception:  # noqa: BLE001
@@ -289,7 +289,7 @@ def targets(report: dict) -> list[dict]:
 def qp_breakdown(reference) -> str:
     """Where a default QP cycle spends its time: build, solver, the rest; iterations; size."""
     from mpcwalk.bench import qp_cycle_times
-    from mpcwalk.mpc import QpWalkingMpc
+    from mpcwalk.com.mpc import QpWalkingMpc
 
     mpc = QpWalkingMpc(reference.params)
     outside = np.median(qp_cycle_times(mpc, reference, 1, False, 30.0)[0])  # the whole cycle() call
@@ -317,7 +317,7 @@ def qp_breakdown(reference) -> str:
 
 def profiles(report: dict, rows: list[dict], say) -> dict[str, str]:
     """Profile the stages behind every missed (or unmeasured) target."""
-    from mpcwalk.preview import PreviewController, compute_gains
+    from mpcwalk.com.preview import PreviewController, compute_gains
 
     _, params, reference = default_walk()
     found = {}
@@ -325,7 +325,7 @@ def profiles(report: dict, rows: list[dict], say) -> dict[str, str]:
     if missed & {"qp_p99_fraction", "placo_replan_over_qp_cycle", "pipeline_qp_p99_fraction"}:
         say("profile: QP walk")
         try:
-            from mpcwalk.mpc import QpWalkingMpc
+            from mpcwalk.com.mpc import QpWalkingMpc
 
             mpc = QpWalkingMpc(params)
             found["qp cycle: breakdown"] = qp_breakdown(reference)
@@ -335,8 +335,8 @@ def profiles(report: dict, rows: list[dict], say) -> dict[str, str]:
             found["qp walk (proxsuite)"] = f"unavailable: {type(error).__name__}: {error}"
     if missed & {"pipeline_qp_p99_fraction", "pipeline_preview_p99_fraction"}:
         say("profile: whole-body IK")
-        from mpcwalk.robots import robot_description
-        from mpcwalk.wholebody import WholeBodyGenerator
+        from mpcwalk.body.robots import robot_description
+        from mpcwalk.body.wholebody import WholeBodyGenerator
 
         trajectory = PreviewController(compute_gains()).run(reference)
         generator = WholeBodyGenerator(robot_description("hrp2like"))

@@ -6,10 +6,10 @@ import json
 from pathlib import Path
 
 from mpcwalk.cli import main
-from mpcwalk.mpc import QpParameters, QpWalkingMpc, compare_generators, example_violating_plan
+from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, compare_generators, example_violating_plan
+from mpcwalk.com.preview import PreviewController, compute_gains
 from mpcwalk.plot import plot_walk
-from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.reference import zmp_reference
 
 HERE = Path(__file__).parent
 

@@ -6,10 +6,24 @@ The pipeline, each stage a plain value::
         -> PreviewController | QpWalkingMpc -> WalkTrajectory -> whole body (placo, pinocchio)
 """
 
-from .arcs import arc, arc_centered
-from .arm_swing import WalkMode
-from .cart_table import CartTable, rollout
-from .commands import CommandSession, parse_command, parse_script, run_script
+from .body.arm_swing import WalkMode
+from .body.leg_ik import LegGeometry, LegPoseUnreachable, leg_inverse_kinematics
+from .body.multibody import multibody_zmp
+from .body.robots import RobotDescription, available_robots, load_model, robot_description
+from .body.two_stage import two_stage_correction
+from .body.wholebody import JointTrajectory, WholeBodyGenerator, WholeBodyParameters
+from .com.cart_table import CartTable, rollout
+from .com.mpc import QpWalkingMpc, compare_generators, zmp_margin
+from .com.online import OnlineWalker
+from .com.preview import (
+    PreviewController,
+    PreviewGains,
+    PreviewState,
+    compute_gains,
+    load_gains,
+    save_gains,
+)
+from .com.qp.params import QpParameters
 from .errors import (
     CommandError,
     FootstepError,
@@ -21,7 +35,10 @@ from .errors import (
     ParameterError,
     RobotNotFound,
 )
-from .footsteps import (
+from .params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
+from .steps.arcs import arc, arc_centered
+from .steps.commands import CommandSession, parse_command, parse_script, run_script
+from .steps.footsteps import (
     Footstep,
     FootstepPlan,
     Side,
@@ -31,26 +48,9 @@ from .footsteps import (
     standing_feet,
     stepseq,
 )
-from .leg_ik import LegGeometry, LegPoseUnreachable, leg_inverse_kinematics
-from .mpc import QpWalkingMpc, compare_generators, zmp_margin
-from .multibody import multibody_zmp
-from .online import OnlineWalker
-from .params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
-from .preview import (
-    PreviewController,
-    PreviewGains,
-    PreviewState,
-    compute_gains,
-    load_gains,
-    save_gains,
-)
-from .qp.params import QpParameters
-from .reference import ZmpReference, zmp_reference
-from .robots import RobotDescription, available_robots, load_model, robot_description
-from .schedule import PhaseKind, SupportPhase, SupportSchedule, build_schedule
+from .steps.reference import ZmpReference, zmp_reference
+from .steps.schedule import PhaseKind, SupportPhase, SupportSchedule, build_schedule
 from .trajectory import CSV_COLUMNS, WalkTrajectory, read_csv
-from .two_stage import two_stage_correction
-from .wholebody import JointTrajectory, WholeBodyGenerator, WholeBodyParameters
 
 __version__ = "0.1.0"
 

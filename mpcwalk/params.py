@@ -27,7 +27,8 @@ GRAVITY = 9.81
 DURATION_TOLERANCE = 1e-9
 
 
-def _check_finite(obj: object) -> None:
+def check_finite(obj: object) -> None:
+    """Raise :class:`ParameterError` naming the first NaN or infinite numeric field of a dataclass."""
     for f in fields(obj):  # type: ignore[arg-type]
         value = getattr(obj, f.name)
         if value is None or isinstance(value, (bool, str)):
@@ -114,7 +115,7 @@ class WalkingParameters:
     final_phase_time: float = 2.0
 
     def __post_init__(self) -> None:
-        _check_finite(self)
+        check_finite(self)
         for name in (
             "single_support_time",
             "double_support_time",
@@ -201,7 +202,7 @@ class PreviewWeights:
     input_increment_weight: float = 1e-6
 
     def __post_init__(self) -> None:
-        _check_finite(self)
+        check_finite(self)
         _check_positive("zmp_error_weight", self.zmp_error_weight)
         _check_positive("input_increment_weight", self.input_increment_weight)
         if len(self.state_increment_weight) != 3 or min(self.state_increment_weight) < 0.0:
@@ -244,7 +245,7 @@ class FeasibilityLimits:
     check_overlap: bool = True
 
     def __post_init__(self) -> None:
-        _check_finite(self)
+        check_finite(self)
         for name in ("max_forward", "max_backward", "max_width", "max_rotation"):
             _check_positive(name, getattr(self, name))
         if not 0.0 <= self.min_width < self.max_width:

@@ -15,8 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from .reference import ZmpReference  # noqa: E402
-from .trajectory import WalkTrajectory  # noqa: E402
+from .trajectory import SampledReference, WalkTrajectory  # noqa: E402
 
 _STYLES = ("-", "--", "-.", ":")
 
@@ -39,7 +38,7 @@ def plot_time_axes(axes_pair, trajectories: Sequence[WalkTrajectory], labels: Se
     axes_pair[1].set_xlabel("time [s]")
 
 
-def plot_footprints(axes, reference: ZmpReference, trajectories: Sequence[WalkTrajectory],
+def plot_footprints(axes, reference: SampledReference, trajectories: Sequence[WalkTrajectory],
                     labels: Sequence[str]) -> None:
     """Top view: support polygons, soles, ZMP reference, ZMP and CoM paths."""
     schedule = reference.schedule
@@ -68,7 +67,7 @@ def plot_footprints(axes, reference: ZmpReference, trajectories: Sequence[WalkTr
 
 
 def plot_walk(
-    reference: ZmpReference,
+    reference: SampledReference,
     trajectories: WalkTrajectory | Sequence[WalkTrajectory],
     path: str | Path,
     labels: Sequence[str] | None = None,

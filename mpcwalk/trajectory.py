@@ -16,12 +16,32 @@ import csv
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from .params import WalkingParameters
-from .reference import ZmpReference
+
+
+class SampledReference(Protocol):
+    """What a trajectory takes from its ZMP reference (:class:`mpcwalk.steps.reference.ZmpReference`).
+
+    The trajectory is a root value of the data flow: it names the reference's fields here instead
+    of importing the footstep stage, which sits above it.
+    """
+
+    params: WalkingParameters
+    time: np.ndarray
+    zmp: np.ndarray
+    left_foot: np.ndarray
+    right_foot: np.ndarray
+    support: np.ndarray
+    schedule: Any
+
+    @property
+    def sample_count(self) -> int:
+        """Number of samples."""
+
 
 CSV_COLUMNS = (
     "t", "com_x", "com_y", "com_z", "com_vx", "com_vy", "com_ax", "com_ay",
@@ -68,7 +88,7 @@ class WalkTrajectory:
     @classmethod
     def from_states(
         cls,
-        reference: ZmpReference,
+        reference: SampledReference,
         states: np.ndarray,
         jerks: np.ndarray,
         generator: str,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from mpcwalk.footsteps import Footstep, FootstepPlan, Side, standing_feet
+from mpcwalk.steps.footsteps import Footstep, FootstepPlan, Side, standing_feet
 
 
 def relative_plan(triples, x=0.0, y=0.0, yaw=0.0, spacing=0.19, first=Side.LEFT):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from mpcwalk import robots
+from mpcwalk.body import robots
 
 
 @pytest.fixture(scope="module")

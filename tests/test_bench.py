@@ -94,7 +94,7 @@ def peer_setup():
     import placo  # noqa: F401
 
     from mpcwalk.bench import default_walk
-    from mpcwalk.peer import PlacoPeer, peer_walking_parameters
+    from mpcwalk.bench.peer import PlacoPeer, peer_walking_parameters
 
     plan, params, reference = default_walk(peer_walking_parameters(WalkingParameters()))
     peer = PlacoPeer(plan, params)
@@ -104,7 +104,7 @@ def peer_setup():
 def test_placo_parameters_follow_mpcwalk_timing():
     import placo  # noqa: F401
 
-    from mpcwalk.peer import peer_walking_parameters, placo_parameters
+    from mpcwalk.bench.peer import peer_walking_parameters, placo_parameters
 
     params = peer_walking_parameters(WalkingParameters())
     placo_params = placo_parameters(params, 0.02)
@@ -119,8 +119,8 @@ def test_placo_parameters_follow_mpcwalk_timing():
 
 
 def test_placo_plans_the_same_walk(peer_setup):
-    from mpcwalk.peer import zmp_margins
-    from mpcwalk.preview import PreviewController, compute_gains
+    from mpcwalk.bench.versus import zmp_margins
+    from mpcwalk.com.preview import PreviewController, compute_gains
 
     plan, params, reference, peer, trajectory = peer_setup
     assert peer.duration == pytest.approx(reference.sample_count * params.sampling_period)
@@ -148,7 +148,7 @@ def test_replanning_exactly_at_a_support_start():
     import placo  # noqa: F401
 
     from mpcwalk.bench import bench_parameters, default_walk
-    from mpcwalk.peer import PlacoPeer, peer_walking_parameters
+    from mpcwalk.bench.peer import PlacoPeer, peer_walking_parameters
 
     plan, params, _ = default_walk(peer_walking_parameters(bench_parameters()))
     assert (params.single_support_time, params.double_support_time) == (0.7, 0.1)

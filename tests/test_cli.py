@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mpcwalk.cli import main
-from mpcwalk.preview import compute_gains, gains_from_ini
+from mpcwalk.com.preview import compute_gains, gains_from_ini
 from mpcwalk.trajectory import read_csv
 
 

@@ -7,8 +7,10 @@ import math
 
 import pytest
 
-from mpcwalk.arcs import arc, arc_centered
-from mpcwalk.commands import (
+from mpcwalk.errors import CommandError, FootstepError, ParameterError
+from mpcwalk.params import FeasibilityLimits, WalkingParameters
+from mpcwalk.steps.arcs import arc, arc_centered
+from mpcwalk.steps.commands import (
     KNOWN_COMMANDS,
     Arc,
     ArcCentered,
@@ -21,9 +23,7 @@ from mpcwalk.commands import (
     parse_script,
     run_script,
 )
-from mpcwalk.errors import CommandError, FootstepError, ParameterError
-from mpcwalk.footsteps import Side, last_support, stepseq
-from mpcwalk.params import FeasibilityLimits, WalkingParameters
+from mpcwalk.steps.footsteps import Side, last_support, stepseq
 
 CORRECTED = "0 0.095 0  0.2 -0.19 0  0.2 0.19 10  0.2 -0.19 10  0 0.19 0"
 CORRECTED_TRIPLES = [

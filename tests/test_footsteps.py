@@ -12,9 +12,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mpcwalk.arcs import arc, arc_centered
 from mpcwalk.errors import FootstepError
-from mpcwalk.footsteps import (
+from mpcwalk.params import FeasibilityLimits, WalkingParameters
+from mpcwalk.steps.arcs import arc, arc_centered
+from mpcwalk.steps.footsteps import (
     Footstep,
     FootstepPlan,
     Side,
@@ -24,7 +25,6 @@ from mpcwalk.footsteps import (
     standing_feet,
     stepseq,
 )
-from mpcwalk.params import FeasibilityLimits, WalkingParameters
 
 PARAMS = WalkingParameters()
 SPACING = PARAMS.feet_spacing

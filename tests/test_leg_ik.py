@@ -6,14 +6,14 @@ import numpy as np
 import pinocchio as pin  # noqa: E402
 import pytest
 
-from mpcwalk import robots
-from mpcwalk.errors import MpcwalkError
-from mpcwalk.leg_ik import (
+from mpcwalk.body import robots
+from mpcwalk.body.leg_ik import (
     LegGeometry,
     LegPoseUnreachable,
     leg_inverse_kinematics,
     whole_legs_ik,
 )
+from mpcwalk.errors import MpcwalkError
 
 
 def random_base(rng) -> pin.SE3:

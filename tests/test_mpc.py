@@ -7,11 +7,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from mpcwalk.cart_table import CartTable, rollout
-from mpcwalk.errors import FootstepError, NoSolutionFound, ParameterError
-from mpcwalk.footsteps import Footstep, FootstepPlan, Side, check_feasibility
-from mpcwalk.geometry import signed_distance_inside
-from mpcwalk.mpc import (
+from mpcwalk.com.cart_table import CartTable, rollout
+from mpcwalk.com.mpc import (
     QpParameters,
     QpWalkingMpc,
     compare_generators,
@@ -19,10 +16,13 @@ from mpcwalk.mpc import (
     example_violating_plan,
     zmp_margin,
 )
+from mpcwalk.com.preview import PreviewController, compute_gains
+from mpcwalk.com.qp.condensed import QpProblem
+from mpcwalk.errors import FootstepError, NoSolutionFound, ParameterError
+from mpcwalk.geometry import signed_distance_inside
 from mpcwalk.params import WalkingParameters
-from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.qp.condensed import QpProblem
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.footsteps import Footstep, FootstepPlan, Side, check_feasibility
+from mpcwalk.steps.reference import zmp_reference
 
 # Phases that are whole numbers of 0.1 s MPC periods (Herdt 2010 timing).
 ALIGNED = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)

@@ -6,15 +6,15 @@ import numpy as np
 import pinocchio as pin  # noqa: E402
 import pytest
 
-from mpcwalk import robots
-from mpcwalk.errors import ParameterError
-from mpcwalk.multibody import (
+from mpcwalk.body import robots
+from mpcwalk.body.multibody import (
     centroidal_momentum,
     finite_difference_motion,
     multibody_zmp,
     multibody_zmp_from_rnea,
     multibody_zmp_trajectory,
 )
+from mpcwalk.errors import ParameterError
 from mpcwalk.params import GRAVITY
 
 

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
+from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, example_plan, zmp_margin
+from mpcwalk.com.online import OnlineWalker, PreviewStreaming, run_generator
+from mpcwalk.com.preview import PreviewController, compute_gains
 from mpcwalk.errors import CommandError, FootstepError
-from mpcwalk.footsteps import FootstepPlan, Side
-from mpcwalk.mpc import QpParameters, QpWalkingMpc, example_plan, zmp_margin
-from mpcwalk.online import OnlineWalker, PreviewStreaming, run_generator
 from mpcwalk.params import WalkingParameters
-from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.footsteps import FootstepPlan, Side
+from mpcwalk.steps.reference import zmp_reference
 from mpcwalk.trajectory import WalkTrajectory
 
 ALIGNED = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)

@@ -6,9 +6,9 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from mpcwalk.com.preview import PreviewController, compute_gains
 from mpcwalk.geometry import rotation_2d, signed_distance_inside
-from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.reference import zmp_reference
 
 from .cases import relative_plan
 

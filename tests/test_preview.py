@@ -3,10 +3,8 @@
 import numpy as np
 import pytest
 
-from mpcwalk.cart_table import CartTable, rollout
-from mpcwalk.errors import GainsFileError, ParameterError
-from mpcwalk.params import PreviewWeights
-from mpcwalk.preview import (
+from mpcwalk.com.cart_table import CartTable, rollout
+from mpcwalk.com.preview import (
     PreviewController,
     compute_gains,
     gains_from_ini,
@@ -16,7 +14,9 @@ from mpcwalk.preview import (
     load_gains,
     save_gains,
 )
-from mpcwalk.reference import zmp_reference
+from mpcwalk.errors import GainsFileError, ParameterError
+from mpcwalk.params import PreviewWeights
+from mpcwalk.steps.reference import zmp_reference
 
 from .cases import seed_corrected_plan, straight_plan
 

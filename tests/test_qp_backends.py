@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import qpsolvers
 
+from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, example_plan, example_violating_plan
 from mpcwalk.errors import ParameterError
-from mpcwalk.mpc import QpParameters, QpWalkingMpc, example_plan, example_violating_plan
 from mpcwalk.params import WalkingParameters
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.reference import zmp_reference
 
 ALIGNED = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)
 SETTINGS = {

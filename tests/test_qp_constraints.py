@@ -5,13 +5,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from mpcwalk.cart_table import CartTable, rollout
+from mpcwalk.com.cart_table import CartTable, rollout
+from mpcwalk.com.mpc import QpParameters, QpState, QpWalkingMpc, example_plan
+from mpcwalk.com.qp.constraints import PolygonTable
 from mpcwalk.errors import NoSolutionFound
 from mpcwalk.geometry import halfplanes, signed_distance_inside
-from mpcwalk.mpc import QpParameters, QpState, QpWalkingMpc, example_plan
 from mpcwalk.params import WalkingParameters
-from mpcwalk.qp.constraints import PolygonTable
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.reference import zmp_reference
 
 PARAMS = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)
 

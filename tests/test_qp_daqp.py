@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
+from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, example_plan, example_violating_plan
+from mpcwalk.com.qp.condensed import QpProblem
+from mpcwalk.com.qp.daqp_backend import DaqpBackend, daqp_status
 from mpcwalk.errors import NoSolutionFound
-from mpcwalk.mpc import QpParameters, QpWalkingMpc, example_plan, example_violating_plan
 from mpcwalk.params import WalkingParameters
-from mpcwalk.qp.condensed import QpProblem
-from mpcwalk.qp.daqp_backend import DaqpBackend, daqp_status
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.reference import zmp_reference
 
 pytest.importorskip("daqp")
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from mpcwalk.cart_table import CartTable, rollout
+from mpcwalk.com.cart_table import CartTable, rollout
+from mpcwalk.com.preview import augmented_system, compute_gains
+from mpcwalk.com.qp.params import QpParameters
+from mpcwalk.com.qp.problem import CycleData, herdt_cost, prediction, preview_cost
 from mpcwalk.errors import ParameterError
 from mpcwalk.params import PreviewWeights, WalkingParameters
-from mpcwalk.preview import augmented_system, compute_gains
-from mpcwalk.qp.params import QpParameters
-from mpcwalk.qp.problem import CycleData, herdt_cost, prediction, preview_cost
 
 T, ZC, G = 0.005, 0.814, 9.81
 

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-import mpcwalk.qp.workspace as workspace_module
+import mpcwalk.com.qp.workspace as workspace_module
+from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, example_plan
+from mpcwalk.com.qp.condensed import QpProblem
+from mpcwalk.com.qp.workspace import ProxsuiteWorkspace
 from mpcwalk.errors import NoSolutionFound
-from mpcwalk.mpc import QpParameters, QpWalkingMpc, example_plan
 from mpcwalk.params import WalkingParameters
-from mpcwalk.qp.condensed import QpProblem
-from mpcwalk.qp.workspace import ProxsuiteWorkspace
-from mpcwalk.reference import zmp_reference
+from mpcwalk.steps.reference import zmp_reference
 
 ALIGNED = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)
 SETTINGS = {"cost": "herdt", "jerk_weight": 1e-3, "zmp_margin": 0.02}

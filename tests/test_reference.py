@@ -8,8 +8,8 @@ import pytest
 from mpcwalk.errors import ParameterError
 from mpcwalk.geometry import signed_distance_inside
 from mpcwalk.params import WalkingParameters
-from mpcwalk.reference import zmp_reference
-from mpcwalk.schedule import PhaseKind, build_schedule
+from mpcwalk.steps.reference import zmp_reference
+from mpcwalk.steps.schedule import PhaseKind, build_schedule
 
 from .cases import seed_corrected_plan, turning_plan
 

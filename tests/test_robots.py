@@ -12,7 +12,8 @@ import numpy as np
 import pinocchio as pin  # noqa: E402
 import pytest
 
-from mpcwalk import robots
+from mpcwalk.body import robots
+from mpcwalk.body.placo_urdf import placo_urdf
 from mpcwalk.errors import FrameNotFound, MissingDependency, ParameterError, RobotNotFound
 
 REPOSITORY = Path(__file__).resolve().parent.parent
@@ -236,7 +237,7 @@ def test_no_leg_geometry_for_external_robots(loaded):
 def test_placo_loads_the_model(loaded, name):
     import placo
     description, model = loaded[name]
-    robot = placo.HumanoidRobot("", placo.Flags.ignore_collisions, robots.placo_urdf(description))
+    robot = placo.HumanoidRobot("", placo.Flags.ignore_collisions, placo_urdf(description))
     assert robot.model.nq == model.nq
     q = robots.half_sitting_configuration(description, model)
     robot.state.q = q

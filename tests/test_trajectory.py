@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from mpcwalk.preview import PreviewController, compute_gains
-from mpcwalk.reference import zmp_reference
+from mpcwalk.com.preview import PreviewController, compute_gains
+from mpcwalk.steps.reference import zmp_reference
 from mpcwalk.trajectory import CSV_COLUMNS, read_csv
 
 from .cases import turning_plan

@@ -12,19 +12,19 @@ import pinocchio as pin  # noqa: E402
 import placo  # noqa: E402,F401
 import pytest
 
-from mpcwalk.cart_table import CartTable  # noqa: E402
-from mpcwalk.leg_ik import whole_legs_ik  # noqa: E402
-from mpcwalk.multibody import finite_difference_motion  # noqa: E402
-from mpcwalk.params import WalkingParameters  # noqa: E402
-from mpcwalk.preview import PreviewController, compute_gains  # noqa: E402
-from mpcwalk.reference import zmp_reference  # noqa: E402
-from mpcwalk.robots import robot_description  # noqa: E402
-from mpcwalk.two_stage import (  # noqa: E402
+from mpcwalk.body.leg_ik import whole_legs_ik  # noqa: E402
+from mpcwalk.body.multibody import finite_difference_motion  # noqa: E402
+from mpcwalk.body.robots import robot_description  # noqa: E402
+from mpcwalk.body.two_stage import (  # noqa: E402
     com_correction,
     corrected_trajectory,
     two_stage_correction,
 )
-from mpcwalk.wholebody import WholeBodyGenerator, WholeBodyParameters  # noqa: E402
+from mpcwalk.body.wholebody import WholeBodyGenerator, WholeBodyParameters  # noqa: E402
+from mpcwalk.com.cart_table import CartTable  # noqa: E402
+from mpcwalk.com.preview import PreviewController, compute_gains  # noqa: E402
+from mpcwalk.params import WalkingParameters  # noqa: E402
+from mpcwalk.steps.reference import zmp_reference  # noqa: E402
 
 from .cases import straight_plan  # noqa: E402
 

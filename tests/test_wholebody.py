@@ -15,18 +15,18 @@ import pinocchio as pin  # noqa: E402
 import placo  # noqa: E402,F401
 import pytest
 
-from mpcwalk.arm_swing import (  # noqa: E402
+from mpcwalk.body.arm_swing import (  # noqa: E402
     WalkMode,
     com_height_offsets,
     interpolate_waypoints,
     single_support_phases,
 )
+from mpcwalk.body.robots import ROOT_JOINT, robot_description  # noqa: E402
+from mpcwalk.body.wholebody import JointTrajectory, WholeBodyGenerator, WholeBodyParameters  # noqa: E402
+from mpcwalk.com.preview import PreviewController, compute_gains  # noqa: E402
 from mpcwalk.errors import MpcwalkError, ParameterError  # noqa: E402
 from mpcwalk.params import WalkingParameters  # noqa: E402
-from mpcwalk.preview import PreviewController, compute_gains  # noqa: E402
-from mpcwalk.reference import zmp_reference  # noqa: E402
-from mpcwalk.robots import ROOT_JOINT, robot_description  # noqa: E402
-from mpcwalk.wholebody import JointTrajectory, WholeBodyGenerator, WholeBodyParameters  # noqa: E402
+from mpcwalk.steps.reference import zmp_reference  # noqa: E402
 
 from .cases import straight_plan  # noqa: E402
 
@@ -153,7 +153,7 @@ def test_walk_modes_follow_their_targets(hrp2like, short_walk):
 
 
 def test_arm_swing_follows_the_feet_and_reduces_vertical_momentum(hrp2like, short_walk):
-    from mpcwalk.multibody import centroidal_momentum, finite_difference_motion
+    from mpcwalk.body.multibody import centroidal_momentum, finite_difference_motion
 
     gain = -1.0
     plain = WholeBodyGenerator(hrp2like, WholeBodyParameters())
@@ -195,11 +195,11 @@ def test_joint_trajectory_accessors(hrp2like, short_walk):
 
 
 def _cli_args(tmp_path, **changes):
-    from mpcwalk import cli
-    from mpcwalk.cli_wholebody import add_wholebody_arguments
+    from mpcwalk.cli import common as cli
+    from mpcwalk.cli.wholebody import add_wholebody_arguments
 
     parser = argparse.ArgumentParser()
-    cli._add_walk_arguments(parser)
+    cli.add_walk_arguments(parser)
     parser.add_argument("--out")
     parser.add_argument("--plot")
     add_wholebody_arguments(parser)
@@ -216,7 +216,7 @@ def _cli_args(tmp_path, **changes):
 
 
 def test_cli_writes_npz_summary_plot_and_html(tmp_path, capsys):
-    from mpcwalk.cli_wholebody import run_wholebody
+    from mpcwalk.cli.wholebody import run_wholebody
 
     assert run_wholebody(*_cli_args(tmp_path)) == 0
     data = np.load(tmp_path / "walk.npz")
@@ -238,7 +238,7 @@ def test_cli_writes_npz_summary_plot_and_html(tmp_path, capsys):
 
 
 def test_cli_rejects_bad_flags(tmp_path):
-    from mpcwalk.cli_wholebody import run_wholebody, wholebody_parameters
+    from mpcwalk.cli.wholebody import run_wholebody, wholebody_parameters
 
     args = _cli_args(tmp_path, **{"--momentum-selection": "Px,Qz"})[0]
     with pytest.raises(MpcwalkError, match="Qz"):

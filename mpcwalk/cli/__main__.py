@@ -1,0 +1,7 @@
+"""``python -m mpcwalk.cli``: the same as the ``mpcwalk`` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

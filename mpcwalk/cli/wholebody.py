@@ -1,0 +1,246 @@
+"""``mpcwalk walk --robot NAME --whole-body [--two-stage] [--arm-swing [GAIN]] ...``.
+
+:func:`add_wholebody_arguments` adds the flags to the ``walk`` parser; :func:`run_wholebody` runs
+the whole-body stage on a footstep plan. Outputs:
+
+- ``--out FILE.npz``: ``t, q, joint_names, com, com_multibody, zmp_ref, zmp_cart_table,
+  zmp_multibody, zmp_multibody_first_stage, angular_momentum, left_foot, right_foot`` (foot poses
+  ``x, y, z, roll, pitch, yaw`` [m, rad]; ``zmp_cart_table`` is the first stage's, the target of
+  the multibody ZMP; ``com`` is the CoM given to the last IK);
+- ``--summary-json [FILE]``: the figures of :func:`wholebody_summary` (stdout without FILE);
+- ``--plot FILE``: the reference, cart-table and multibody ZMPs against time (seed Fig. 2.9);
+- ``--html FILE``: a meshcat animation (:mod:`mpcwalk.body.meshcat_export`, no server).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..body.arm_swing import DEFAULT_ARM_SWING_GAIN, WalkMode
+from ..errors import MpcwalkError
+from ..params import WalkingParameters
+from ..steps.reference import ZmpReference, zmp_reference
+from ..trajectory import WalkTrajectory
+
+#: ``trajectory_generator(reference, params) -> WalkTrajectory``: the walk's CoM generator.
+TrajectoryGenerator = Callable[[ZmpReference, WalkingParameters], WalkTrajectory]
+
+
+def add_wholebody_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the whole-body flags to the ``mpcwalk walk`` parser (``--out``/``--plot`` are reused)."""
+    group = parser.add_argument_group("whole body")
+    group.add_argument("--robot", default="hrp2like", help="robot of robots/ (%(default)s)")
+    group.add_argument("--whole-body", action="store_true",
+                       help="joint trajectory by placo IK, multibody ZMP by pinocchio")
+    group.add_argument("--two-stage", action="store_true",
+                       help="second preview stage correcting the multibody ZMP (seed 2.3.4)")
+    group.add_argument("--arm-swing", type=float, nargs="?", const=DEFAULT_ARM_SWING_GAIN,
+                       metavar="GAIN", help="arm swing heuristic, hand/foot gain "
+                       f"(default gain {DEFAULT_ARM_SWING_GAIN})")
+    group.add_argument("--momentum-weight", type=float, help="angular momentum task weight")
+    group.add_argument("--momentum-selection", help="controlled momentum components, e.g. "
+                       "Px,Py,Pz,Lz (default all six)")
+    group.add_argument("--hip-height-offsets", help='walk mode 1: CoM height offset per step '
+                       '"dz_1 dz_2 ..." [m]')
+    group.add_argument("--upper-body-waypoints", type=Path, help="walk mode 3: JSON list of "
+                       '[time_s, {"joint": angle_rad}] way-points')
+    group.add_argument("--html", type=Path, help="meshcat animation of the walk (.html)")
+    group.add_argument("--summary-json", nargs="?", const="-", metavar="FILE",
+                       help="write the whole-body summary as JSON (stdout without FILE)")
+    group.add_argument("--progress", action="store_true", help="progress bars on stderr")
+
+
+def wholebody_parameters(args: argparse.Namespace):
+    """:class:`~mpcwalk.body.wholebody.WholeBodyParameters` from the flags."""
+    from ..body.wholebody_params import MOMENTUM_COMPONENTS, WholeBodyParameters  # noqa: PLC0415
+
+    values: dict[str, Any] = {}
+    if getattr(args, "momentum_weight", None) is not None:
+        values["momentum_weight"] = args.momentum_weight
+    if getattr(args, "momentum_selection", None):
+        chosen = {token.strip() for token in args.momentum_selection.split(",") if token.strip()}
+        unknown = chosen - set(MOMENTUM_COMPONENTS)
+        if unknown:
+            raise MpcwalkError(f"--momentum-selection: unknown component(s) {sorted(unknown)}; "
+                               f"use {','.join(MOMENTUM_COMPONENTS)}")
+        values["momentum_selection"] = tuple(c in chosen for c in MOMENTUM_COMPONENTS)
+    if getattr(args, "arm_swing", None) is not None:
+        values["arm_swing_gain"] = args.arm_swing
+    if getattr(args, "hip_height_offsets", None):
+        try:
+            offsets = tuple(float(v) for v in args.hip_height_offsets.split())
+        except ValueError as error:
+            raise MpcwalkError(f"--hip-height-offsets must be numbers [m]: {error}") from None
+        values.update(mode=WalkMode.HIP_HEIGHT, com_height_offsets=offsets)
+    if getattr(args, "upper_body_waypoints", None):
+        points = json.loads(Path(args.upper_body_waypoints).read_text())
+        values.update(mode=WalkMode.UPPER_BODY_WAYPOINTS,
+                      upper_body_waypoints=tuple((float(t), dict(a)) for t, a in points))
+    return WholeBodyParameters(**values)
+
+
+def _percentiles(samples: np.ndarray) -> dict[str, float]:
+    return {"median": float(np.median(samples)), "p99": float(np.percentile(samples, 99))}
+
+
+def tracking_errors(model: Any, description: Any, q: np.ndarray,
+                    trajectory: WalkTrajectory, com_target: np.ndarray) -> dict[str, float]:
+    """Largest foot and CoM errors [m] of configurations, by pinocchio's forward kinematics."""
+    import pinocchio as pin  # noqa: PLC0415
+
+    data = model.createData()
+    frames = [model.getFrameId(description.foot_frame(s)) for s in ("left", "right")]
+    foot, com = 0.0, 0.0
+    for k, qk in enumerate(q):
+        pin.framesForwardKinematics(model, data, qk)
+        for frame, target in zip(frames, (trajectory.left_foot[k], trajectory.right_foot[k]),
+                                 strict=True):
+            foot = max(foot, float(np.linalg.norm(data.oMf[frame].translation - target[:3])))
+        com = max(com, float(np.linalg.norm(pin.centerOfMass(model, data, qk) - com_target[k])))
+    lower, upper = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    margin = float(np.min(np.minimum(q[:, 7:] - lower, upper - q[:, 7:])))
+    return {"foot_error_max": foot, "com_error_max": com, "joint_limit_margin_min": margin}
+
+
+def plot_three_zmps(path: str | Path, time_s: np.ndarray, zmp_reference_xy: np.ndarray,
+                    zmp_cart_table: np.ndarray, zmp_stages: list[tuple[str, np.ndarray]],
+                    title: str = "") -> None:
+    """Reference, cart-table and multibody ZMPs against time, x and y (seed Figure 2.9)."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    from .. import plot  # noqa: F401, PLC0415 (selects the Agg back end)
+
+    figure, axes = plt.subplots(2, 1, sharex=True, figsize=(10, 6.5))
+    for axis, name in enumerate("xy"):
+        axes[axis].plot(time_s, zmp_reference_xy[:, axis], color="0.6", lw=1.0,
+                        label="ZMP reference")
+        axes[axis].plot(time_s, zmp_cart_table[:, axis], lw=1.0, label="cart-table ZMP")
+        for label, zmp in zmp_stages:
+            axes[axis].plot(time_s, zmp[:, axis], lw=1.6, label=label)
+        axes[axis].set_ylabel(f"{name} [m]")
+        axes[axis].grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize="small")
+    axes[1].set_xlabel("time [s]")
+    if title:
+        axes[0].set_title(title)
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters,
+                  trajectory_generator: TrajectoryGenerator) -> int:
+    """Whole-body stage of ``mpcwalk walk``.
+
+    Unless ``--com-height`` was given, the walk's CoM height becomes the robot's half-sitting CoM
+    height. The walk is generated by ``trajectory_generator(reference, params)``, then IK,
+    multibody ZMP, the optional second stage; the arm-swing comparison runs the final stage's IK
+    with and without the heuristic.
+
+    Args:
+        args: Parsed flags (those of :func:`add_wholebody_arguments`, plus ``out``, ``plot``,
+            ``com_height`` of ``mpcwalk walk`` when present).
+        plan: Footstep plan.
+        params: Walking parameters.
+        trajectory_generator: CoM generator ``(reference, params) -> WalkTrajectory``.
+
+    Returns:
+        The exit status (0).
+    """
+    from ..body.robots import robot_description  # noqa: PLC0415
+    from ..body.two_stage import run_stage, two_stage_correction  # noqa: PLC0415
+    from ..body.wholebody import WholeBodyGenerator  # noqa: PLC0415
+
+    started = time.perf_counter()
+    out = Path(args.out) if getattr(args, "out", None) else None
+    if out is not None and out.suffix != ".npz":
+        raise MpcwalkError(f"--whole-body writes .npz files, not {out.suffix!r}")
+    description = robot_description(args.robot)
+    wb_params = wholebody_parameters(args)
+    progress = bool(getattr(args, "progress", False))
+    generator = WholeBodyGenerator(description, wb_params)
+    if getattr(args, "com_height", None) is None:
+        params = replace(params, com_height=generator.standing_com_height())
+    trajectory = trajectory_generator(zmp_reference(plan, params), params)
+    first = run_stage(generator, trajectory, progress)
+    result = two_stage_correction(generator, trajectory, progress=progress, first=first) \
+        if args.two_stage else None
+    final = result.second if result is not None else first
+    other_gain = 0.0 if wb_params.arm_swing_gain != 0.0 else DEFAULT_ARM_SWING_GAIN
+    other = run_stage(WholeBodyGenerator(description, replace(wb_params,
+                                                              arm_swing_gain=other_gain)),
+                      final.trajectory, progress)
+    with_swing, without_swing = (final, other) if other_gain == 0.0 else (other, final)
+    elapsed = time.perf_counter() - started
+
+    summary: dict[str, Any] = {"robot": description.name, "samples": final.joints.sample_count,
+                               "com_height": params.com_height, "two_stage": bool(args.two_stage)}
+    summary.update(tracking_errors(generator.model, description, final.joints.q,
+                                   final.trajectory, final.joints.com_target))
+    before = np.abs(first.analysis.zmp - trajectory.zmp).max(axis=0)
+    after = result.zmp_error_max(2) if result is not None else None
+    summary["zmp_multibody_error_max"] = {
+        "before": [float(v) for v in before],
+        "after": None if after is None else [float(v) for v in after]}
+    summary["angular_momentum_z_peak"] = {
+        "without_arm_swing": without_swing.analysis.angular_momentum_z_peak,
+        "with_arm_swing": with_swing.analysis.angular_momentum_z_peak,
+        "arm_swing_gain": wb_params.arm_swing_gain or DEFAULT_ARM_SWING_GAIN}
+    summary["ik_cycle_s"] = _percentiles(final.joints.solve_time)
+    summary["multibody_zmp_cycle_s"] = _percentiles(final.analysis.cycle_time)
+    summary["wall_time_s"] = elapsed
+    summary["walk_duration_s"] = float(final.joints.time[-1] + params.sampling_period)
+
+    if out is not None:
+        np.savez(out, t=final.joints.time, q=final.joints.q,
+                 joint_names=np.array(final.joints.joint_names), com=final.joints.com_target,
+                 com_multibody=final.analysis.com, zmp_ref=trajectory.zmp_reference,
+                 zmp_cart_table=trajectory.zmp, zmp_multibody=final.analysis.zmp,
+                 zmp_multibody_first_stage=first.analysis.zmp,
+                 angular_momentum=final.analysis.momentum[:, 3:],
+                 left_foot=trajectory.left_foot, right_foot=trajectory.right_foot,
+                 robot=description.name)
+        summary["out"] = str(out)
+    if getattr(args, "plot", None):
+        stages = [("multibody ZMP" + (" (first stage)" if result else ""), first.analysis.zmp)]
+        if result is not None:
+            stages.append(("multibody ZMP (second stage)", result.second.analysis.zmp))
+        plot_three_zmps(args.plot, trajectory.time, trajectory.zmp_reference, trajectory.zmp,
+                        stages, title=f"{description.name}: ZMP of the multibody model")
+        summary["plot"] = str(args.plot)
+    if getattr(args, "html", None):
+        from ..body.meshcat_export import write_walk_html  # noqa: PLC0415
+
+        summary["html"] = str(write_walk_html(args.html, description, final.joints))
+    _report(summary, getattr(args, "summary_json", None))
+    return 0
+
+
+def _report(summary: dict[str, Any], summary_json: str | None) -> None:
+    text = json.dumps(summary, indent=1)
+    if summary_json == "-":
+        print(text)
+        return
+    if summary_json:
+        Path(summary_json).write_text(text + "\n")
+    before, after = (summary["zmp_multibody_error_max"][key] for key in ("before", "after"))
+    lz = summary["angular_momentum_z_peak"]
+    print(f"{summary['robot']}: {summary['samples']} samples, feet tracked to "
+          f"{summary['foot_error_max'] * 1e3:.3f} mm, CoM to {summary['com_error_max'] * 1e3:.3f} mm")
+    print(f"multibody ZMP error max x {before[0] * 100:.2f} cm, y {before[1] * 100:.2f} cm" +
+          ("" if after is None else f"; after the second stage x {after[0] * 100:.2f} cm, "
+           f"y {after[1] * 100:.2f} cm"))
+    print(f"|L_z| peak {lz['without_arm_swing']:.3f} kg m^2/s without arm swing, "
+          f"{lz['with_arm_swing']:.3f} with (gain {lz['arm_swing_gain']:g})")
+    for key in ("out", "plot", "html"):
+        if key in summary:
+            print(f"wrote {summary[key]}", file=sys.stdout)

@@ -1,0 +1,109 @@
+"""The walk pipeline as a library: footsteps -> ZMP reference -> a CoM generator -> a trajectory.
+
+The command line (:mod:`mpcwalk.cli`) and the benchmarks (:mod:`mpcwalk.bench`) both build their
+walks here, so that ``mpcwalk walk`` and ``mpcwalk bench`` time the same thing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import MpcwalkError
+from ..geometry import signed_distance_inside
+from ..params import PreviewWeights, WalkingParameters
+from ..steps.footsteps import FootstepPlan, steps_as_triples, stepseq
+from ..steps.reference import ZmpReference
+from ..trajectory import WalkTrajectory
+from .mpc import QpWalkingMpc
+from .preview import PreviewController, compute_gains
+from .qp.params import QpParameters
+
+#: The seed's stepseq example (Figure 1.2) with its second step's side corrected and the closing
+#: step added: first support left, then right 0.2 m ahead, two 10-degree turning steps, feet
+#: brought side by side. ``dx dy dtheta_deg`` triples [m m deg].
+DEFAULT_STEPS = "0 0.095 0  0.2 -0.19 0  0.2 0.19 10  0.2 -0.19 10  0 0.19 0"
+
+#: The CoM generators :func:`make_generator` knows.
+GENERATORS = ("preview", "qp")
+
+
+def parse_steps(text: str) -> list[tuple[float, float, float]]:
+    """``"dx dy dtheta_deg ..."`` [m m deg] as stepseq triples.
+
+    Raises:
+        MpcwalkError: If a value is not a number or their count is not a multiple of three.
+    """
+    try:
+        values = [float(token) for token in text.split()]
+    except ValueError as error:
+        raise MpcwalkError(f"--steps must be numbers (dx dy dtheta_deg ...): {error}") from None
+    return steps_as_triples(values)
+
+
+def plan_from_steps(text: str = DEFAULT_STEPS, params: WalkingParameters | None = None) -> FootstepPlan:
+    """The stepseq plan of ``"dx dy dtheta_deg ..."`` (the default walk when no text is given)."""
+    return stepseq(parse_steps(text), params=params or WalkingParameters())
+
+
+def automatic_qp_parameters(params: WalkingParameters, **overrides: Any) -> tuple[QpParameters, str | None]:
+    """QP parameters for a walk, and a note when the period was chosen for the user.
+
+    Without an explicit ``period``, the MPC period is the default 0.1 s (Herdt 2010) when the
+    double support lasts at least that long; with a shorter double support (the seed's 0.02 s)
+    and the ZMP constrained, a jerk held for 0.1 s cannot cross between the feet, so the period
+    becomes the double support time.
+
+    Args:
+        params: Walking parameters.
+        **overrides: :class:`QpParameters` fields set by the user (None values are ignored).
+
+    Returns:
+        ``(qp_parameters, note)``; ``note`` is None when nothing was chosen automatically.
+    """
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    qp = QpParameters(**overrides)
+    if "period" not in overrides and qp.constrained and params.double_support_time < qp.period:
+        qp = replace(qp, period=params.double_support_time)
+        note = (f"QP period {qp.period:g} s, the double support time (the default "
+                f"{QpParameters().period:g} s needs a double support of at least that long; "
+                "set --qp-period to choose)")
+        return qp, note
+    return qp, None
+
+
+def make_generator(name: str, params: WalkingParameters, qp: QpParameters | None = None,
+                   weights: PreviewWeights | None = None) -> PreviewController | QpWalkingMpc:
+    """The CoM generator ``name`` (``'preview'`` or ``'qp'``) for these walking parameters.
+
+    Raises:
+        MpcwalkError: If ``name`` is not one of :data:`GENERATORS`.
+    """
+    if name == "preview":
+        return PreviewController(compute_gains(params.com_height, params.sampling_period,
+                                               params.preview_time, params.gravity, weights))
+    if name == "qp":
+        return QpWalkingMpc(params, qp if qp is not None else automatic_qp_parameters(params)[0])
+    raise MpcwalkError(f"unknown generator {name!r}; choose one of {', '.join(GENERATORS)}")
+
+
+def generate(reference: ZmpReference, params: WalkingParameters, generator: str = "preview",
+             qp: QpParameters | None = None, weights: PreviewWeights | None = None) -> WalkTrajectory:
+    """Run one CoM generator over a whole reference."""
+    return make_generator(generator, params, qp, weights).run(reference)
+
+
+def walk_summary(trajectory: WalkTrajectory, reference: ZmpReference) -> dict[str, Any]:
+    """What ``mpcwalk walk`` reports: tracking error and the ZMP's margin in its support polygon."""
+    margins = np.array([signed_distance_inside(trajectory.zmp[k], reference.polygon(k))
+                        for k in range(reference.sample_count)])
+    return {
+        "generator": trajectory.generator,
+        "samples": int(trajectory.sample_count),
+        "duration_s": float(trajectory.time[-1] + trajectory.params.sampling_period),
+        "zmp_tracking_max_m": float(trajectory.zmp_tracking_error.max()),
+        "zmp_margin_min_m": float(margins.min()),
+        "final_com_m": [float(v) for v in trajectory.com_position[-1, :2]],
+    }
