@@ -287,9 +287,9 @@ def robot_description(name: str) -> RobotDescription:
     folders = _robot_folders()
     if name not in folders:
         known = ", ".join(sorted(folders)) or "none"
-        searched = os.pathsep.join(str(folder) for folder in _search_folders())
-        raise RobotNotFound(f"unknown robot {name!r}; known robots: {known} (searched "
-                            f"{ROBOTS_PATH_ENV} then the installed robots: {searched})")
+        searched = ", ".join(str(folder) for folder in _search_folders() if folder.is_dir()) or "none"
+        raise RobotNotFound(f"unknown robot {name!r}; known robots: {known} (folders searched: "
+                            f"{searched}; add yours with {ROBOTS_PATH_ENV})")
     return _parse(name, folders[name])
 
 
