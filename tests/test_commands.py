@@ -77,12 +77,12 @@ def test_round_trip_arc_and_arccentered():
     params = WalkingParameters()
     session = run_script(":arc 0 0.8 90 1\n:lastsupport")
     assert session.plan == last_support(arc(0, 0.8, 90, Side.LEFT))
-    session = run_script(":stepseq 0 0.095 0\n:arccentered 0.6 0 30 1")
+    session = run_script(":stepseq 0 0.095 0\n:arccentered 0.6 0 30 -1")  # the right foot leads
     start = stepseq([(0, 0.095, 0)])
-    assert session.plan == arc_centered(0.6, 0, 30, Side.LEFT, params, plan=start)
+    assert session.plan == arc_centered(0.6, 0, 30, Side.RIGHT, params, plan=start)
     # Continuing: stepseq after an arc continues from its last support.
-    session = run_script(":arc 0 -0.8 45 -1\n:stepseq 0.1 -0.19 0")  # the arc ends on the left
-    assert session.plan == stepseq([(0.1, -0.19, 0)], plan=arc(0, -0.8, 45, Side.RIGHT))
+    session = run_script(":arc 0 -0.8 45 1\n:stepseq 0.1 -0.19 0")  # 5 landings L R L R L
+    assert session.plan == stepseq([(0.1, -0.19, 0)], plan=arc(0, -0.8, 45, Side.LEFT))
 
 
 def test_parameters_reach_the_footstep_functions():
@@ -226,5 +226,5 @@ def test_set_parameter_rejects_unknown_fields_and_apply_rejects_non_commands():
 
 def test_footstep_errors_pass_through_unchanged():
     with pytest.raises(FootstepError) as info:
-        run_script(":stepseq 0 0.095 0\n:arc 0 0.8 90 -1")  # the plan's last support is left
+        run_script(":stepseq 0 0.095 0\n:arc 0 0.8 90 1")  # on the left foot, it cannot step first
     assert info.value.step_index == 0

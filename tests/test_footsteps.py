@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from mpcwalk.errors import FootstepError
@@ -35,13 +35,13 @@ SEED_CORRECTED = [(0, 0.095, 0), (0.2, -0.19, 0), (0.2, 0.19, 10), (0.2, -0.19, 
 
 
 def chain(triples):
-    """Absolute (x, y, yaw) of relative triples, by hand."""
+    """Absolute (x, y, yaw) of relative triples, by hand: turn first, then (dx, dy) in the new frame."""
     x = y = yaw = 0.0
     poses = []
     for dx, dy, dtheta_deg in triples:
+        yaw += math.radians(dtheta_deg)
         x += math.cos(yaw) * dx - math.sin(yaw) * dy
         y += math.sin(yaw) * dx + math.cos(yaw) * dy
-        yaw += math.radians(dtheta_deg)
         poses.append((x, y, yaw))
     return poses
 
@@ -79,12 +79,15 @@ def test_corrected_seed_sequence_gives_hand_computed_poses():
     assert [s.side for s in plan.supports] == [Side.LEFT, Side.RIGHT] * 2 + [Side.LEFT]
     for step, (x, y, yaw) in zip(plan.supports, expected, strict=True):
         np.testing.assert_allclose(pose(step), [x, y, yaw], atol=1e-12)
-    # Spot values: third support is the left foot at (0.4, 0.095), turned by 10 degrees.
-    np.testing.assert_allclose(pose(plan.supports[2]), [0.4, 0.095, math.radians(10)], atol=1e-12)
+    # Spot values: the third support (left, turned 10 deg) is (0.2, 0.19) in its own frame from the
+    # right support at (0.2, -0.095); the fourth (right, 20 deg) is (0.2, -0.19) in its own frame.
     c, s = math.cos(math.radians(10)), math.sin(math.radians(10))
+    third = [0.2 + 0.2 * c - 0.19 * s, -0.095 + 0.2 * s + 0.19 * c, math.radians(10)]
+    np.testing.assert_allclose(pose(plan.supports[2]), third, atol=1e-12)
+    c2, s2 = math.cos(math.radians(20)), math.sin(math.radians(20))
     np.testing.assert_allclose(
         pose(plan.supports[3]),
-        [0.4 + 0.2 * c + 0.19 * s, 0.095 + 0.2 * s - 0.19 * c, 2 * 0.17453292519943295],
+        [third[0] + 0.2 * c2 + 0.19 * s2, third[1] + 0.2 * s2 - 0.19 * c2, 2 * 0.17453292519943295],
         atol=1e-12,
     )
     # The robot stands with the CoM above the midpoint of its feet.
@@ -92,6 +95,57 @@ def test_corrected_seed_sequence_gives_hand_computed_poses():
     np.testing.assert_allclose(plan.initial_com_xy, [0.0, 0.0], atol=1e-15)
     # The last two feet end side by side, so last_support adds nothing.
     assert last_support(plan) is plan
+
+
+def test_turning_step_is_expressed_in_the_frame_of_the_new_support():
+    # The issue's worked example: left support at (0, 0.095), heading 0; the step
+    # (-0.04, -0.2324, 4.6646 deg) puts the right foot at heading th = 4.6646 deg and at
+    # (-0.04 cos th + 0.2324 sin th, 0.095 - 0.04 sin th - 0.2324 cos th).
+    plan = stepseq([(0, 0.095, 0), (-0.04, -0.2324, 4.6646)])
+    th = math.radians(4.6646)
+    expected = [-0.04 * math.cos(th) + 0.2324 * math.sin(th),
+                0.095 - 0.04 * math.sin(th) - 0.2324 * math.cos(th), th]
+    assert plan.supports[1].side is Side.RIGHT
+    np.testing.assert_allclose(pose(plan.supports[1]), expected, atol=1e-12)
+    # The same through Footstep.relative / in_frame_of, and not the previous-frame reading.
+    left = Footstep(0.0, 0.095, 0.0, Side.LEFT)
+    np.testing.assert_allclose(pose(left.relative(-0.04, -0.2324, th, Side.RIGHT)), expected, atol=1e-12)
+    np.testing.assert_allclose(plan.supports[1].in_frame_of(left), [-0.04, -0.2324, th], atol=1e-12)
+    assert abs(plan.supports[1].x - (-0.04)) > 0.015  # the old reading put it at x = -0.04
+
+
+@st.composite
+def absolute_supports(draw):
+    """Random absolute support feet (any positions and headings), sides alternating."""
+    count = draw(st.integers(1, 7))
+    side = draw(st.sampled_from([Side.LEFT, Side.RIGHT]))
+    coordinate = st.floats(-3, 3, allow_nan=False)
+    supports = []
+    for _ in range(count):
+        supports.append(Footstep(draw(coordinate), draw(coordinate), draw(st.floats(-9, 9)), side))
+        side = side.other
+    return supports
+
+
+@settings(max_examples=150, deadline=None)
+@given(absolute_supports())
+def test_absolute_to_relative_to_absolute_round_trip(supports):
+    # Absolute feet -> stepseq triples (in_frame_of) -> stepseq -> the same absolute feet.
+    origin = Footstep(0.0, 0.0, 0.0, supports[0].side)
+    previous, triples = [origin, *supports[:-1]], []
+    for step, reference in zip(supports, previous, strict=True):
+        dx, dy, dyaw = step.in_frame_of(reference)
+        # Independent check of the triple: (dx, dy) is the displacement in the landing foot's frame.
+        c, s = math.cos(step.yaw), math.sin(step.yaw)
+        ex, ey = step.x - reference.x, step.y - reference.y
+        np.testing.assert_allclose([dx, dy], [c * ex + s * ey, -s * ex + c * ey], atol=1e-9)
+        triples.append((dx, dy, math.degrees(dyaw)))
+    assume(triples[0][1] * supports[0].side.sign > 0)  # the first dy's sign picks the first side
+    plan = stepseq(triples, limits=FeasibilityLimits(enabled=False))
+    for rebuilt, step in zip(plan.supports, supports, strict=True):
+        assert rebuilt.side is step.side
+        np.testing.assert_allclose([rebuilt.x, rebuilt.y], [step.x, step.y], atol=1e-9)
+        assert abs(math.remainder(rebuilt.yaw - step.yaw, 2 * math.pi)) < 1e-9
 
 
 def test_seed_printed_example_is_rejected_at_step_1():
@@ -103,8 +157,10 @@ def test_first_step_side_follows_dy_and_mirror_stands_opposite():
     plan = stepseq([(0.02, -0.1, 10)])
     first = plan.supports[0]
     assert first.side is Side.RIGHT and plan.step_count == 0
-    np.testing.assert_allclose(pose(plan.right_start), [0.02, -0.1, math.radians(10)])
-    np.testing.assert_allclose(pose(plan.left_start), [-0.02, 0.1, math.radians(10)])
+    c, s = math.cos(math.radians(10)), math.sin(math.radians(10))
+    x, y = 0.02 * c + 0.1 * s, 0.02 * s - 0.1 * c  # (0.02, -0.1) in the frame turned by 10 deg
+    np.testing.assert_allclose(pose(plan.right_start), [x, y, math.radians(10)], atol=1e-15)
+    np.testing.assert_allclose(pose(plan.left_start), [-x, -y, math.radians(10)], atol=1e-15)
 
 
 def test_first_step_with_zero_dy_is_rejected():
@@ -208,8 +264,9 @@ def test_arc_footprints_match_the_closed_form(y, angle_deg, first):
     count, angles = seed_split(angle_deg, radius)
     assert plan.step_count == len(angles)
     assert count == math.floor(math.radians(abs(angle_deg)) * radius / STEP_MAX)
-    assert plan.supports[0] == (plan.left_start if first is Side.LEFT else plan.right_start)
-    side = first.other
+    # The robot stands on the other foot; ``first`` (the seed's Foot) is the first foot placed.
+    assert plan.supports[0] == (plan.right_start if first is Side.LEFT else plan.left_start)
+    side = first
     for step, phi in zip(plan.supports[1:], angles, strict=True):
         r = radius - turn * side.sign * SPACING / 2  # inner circle on the centre's side
         expected = [r * math.sin(phi), turn * (radius - r * math.cos(phi)), turn * phi]
@@ -238,7 +295,7 @@ def test_arc_with_off_axis_centre_stays_on_circles_with_tangent_headings():
 def test_arc_continues_a_plan_from_the_midpoint_of_the_last_feet():
     start = last_support(stepseq([(0, 0.095, 0), (0.2, -0.19, 30)]))  # feet together, turned 30
     assert start.supports[-1].side is Side.LEFT
-    plan = arc(0.0, -0.9, 40, Side.LEFT, plan=start)
+    plan = arc(0.0, -0.9, 40, Side.RIGHT, plan=start)
     assert plan.supports[: len(start.supports)] == start.supports
     left, right = start.final_feet()
     mid, yaw = 0.5 * (left.position + right.position), start.supports[-1].yaw
@@ -250,17 +307,17 @@ def test_arc_continues_a_plan_from_the_midpoint_of_the_last_feet():
 
 
 def test_arc_then_last_support_ends_side_by_side():
-    plan = last_support(arc(0.0, 0.8, 90, Side.LEFT))
+    plan = last_support(arc(0.0, 0.8, 90, Side.RIGHT))
     left, right = plan.final_feet()
     assert left.yaw == pytest.approx(right.yaw)
     np.testing.assert_allclose(right.in_frame_of(left), [0.0, -SPACING, 0.0], atol=1e-12)
 
 
 def test_arc_rejections():
-    start = stepseq([(0, 0.095, 0)])
-    assert_error(lambda: arc(0, 0.8, 90, Side.RIGHT, plan=start), 0, "first_support must be LEFT")
+    start = stepseq([(0, 0.095, 0)])  # standing on the left foot: the right one is placed first
+    assert_error(lambda: arc(0, 0.8, 90, Side.LEFT, plan=start), 0, "must be RIGHT (-1)")
     longer = stepseq([(0, 0.095, 0), (0.2, -0.19, 0)])
-    assert_error(lambda: arc(0, 0.8, 90, Side.LEFT, plan=longer), 1, "right foot")
+    assert_error(lambda: arc(0, 0.8, 90, Side.RIGHT, plan=longer), 1, "right foot", "LEFT (+1)")
     assert_error(lambda: arc(0.5, 0.0, 90, Side.LEFT), None, "heading line")
     assert_error(lambda: arc(0.0, 0.05, 90, Side.LEFT), None, "half the feet spacing")
     assert_error(lambda: arc(0.0, 0.2, 90, Side.LEFT), 1)  # 43 degrees a step: infeasible
@@ -269,24 +326,46 @@ def test_arc_rejections():
 
 def test_arc_of_zero_angle_is_the_standing_plan():
     plan = arc(0.0, 0.8, 0.0, Side.LEFT)
-    assert plan.step_count == 0 and plan.supports[0] == plan.left_start
+    assert plan.step_count == 0 and plan.supports[0] == plan.right_start
+
+
+def test_arc_foot_minus_one_places_the_right_foot_first_hand_computed():
+    # :arc 0 0.8 90 -1 with StepMax = 0.15 m: R = 0.8, theta_s = 0.1875 rad, 8 steps of theta_s
+    # then a last one to pi/2. Foot = -1: the robot stands on its LEFT foot (0, 0.095) and the
+    # RIGHT foot lands first, on the outer circle (radius 0.8 + 0.095 about (0, 0.8)), at
+    # (0.895 sin 0.1875, 0.8 - 0.895 cos 0.1875), heading 0.1875 rad.
+    plan = arc(0.0, 0.8, 90, Side.RIGHT)
+    assert plan.supports[0] == plan.left_start
+    np.testing.assert_allclose(pose(plan.left_start), [0.0, 0.095, 0.0])
+    first = plan.supports[1]
+    assert first.side is Side.RIGHT
+    np.testing.assert_allclose(
+        pose(first), [0.895 * math.sin(0.1875), 0.8 - 0.895 * math.cos(0.1875), 0.1875], atol=1e-12
+    )
+    second = plan.supports[2]  # then the left foot, on the inner circle (0.705), at 2 theta_s
+    assert second.side is Side.LEFT
+    np.testing.assert_allclose(
+        pose(second), [0.705 * math.sin(0.375), 0.8 - 0.705 * math.cos(0.375), 0.375], atol=1e-12
+    )
+    assert plan.step_count == 9 and plan.supports[-1].yaw == pytest.approx(math.pi / 2)
 
 
 # --- arc_centered ------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize(
-    ("angle_deg", "first"), [(30, Side.LEFT), (-50, Side.RIGHT), (15, Side.LEFT)]
+    ("angle_deg", "first"), [(30, Side.RIGHT), (-50, Side.LEFT), (15, Side.RIGHT)]
 )
 def test_arc_centered_faces_the_centre(angle_deg, first):
     radius = 0.6
     plan = arc_centered(radius, 0.0, angle_deg, first)
     _, angles = seed_split(angle_deg, radius)
     assert plan.step_count == 2 * len(angles)
-    lead = first.other
+    lead = first  # the first foot placed leads
+    assert plan.supports[0].side is lead.other
     for index, step in enumerate(plan.supports[1:]):
         phi = angles[index // 2]
-        assert step.side is (lead if index % 2 == 0 else first)
+        assert step.side is (lead if index % 2 == 0 else lead.other)
         assert abs(math.hypot(step.x - radius, step.y) - math.hypot(radius, SPACING / 2)) < 1e-9
         # Centre in the foot frame: straight ahead at R, and Delta/2 to the foot's inner side.
         dx, dy = radius - step.x, -step.y
@@ -302,17 +381,17 @@ def test_arc_centered_faces_the_centre(angle_deg, first):
 
 
 def test_arc_centered_moves_towards_the_leading_foot():
-    plan = arc_centered(0.6, 0.0, 30, Side.LEFT)
+    plan = arc_centered(0.6, 0.0, 30, Side.RIGHT)
     first_landing = plan.supports[1]
     assert first_landing.side is Side.RIGHT and first_landing.y < plan.right_start.y
 
 
-def test_arc_centered_requires_the_trailing_foot_first():
+def test_arc_centered_requires_the_leading_foot_first():
     error = assert_error(
-        lambda: arc_centered(0.6, 0.0, 30, Side.RIGHT), 0, "trailing", "right foot leads"
+        lambda: arc_centered(0.6, 0.0, 30, Side.LEFT), None, "trailing", "right foot leads"
     )
-    assert "left" in error.reason
-    assert_error(lambda: arc_centered(0.6, 0.0, -30, Side.LEFT), 0, "trailing")
+    assert "must be RIGHT (-1)" in error.reason
+    assert_error(lambda: arc_centered(0.6, 0.0, -30, Side.RIGHT), None, "trailing", "LEFT (+1)")
     start = stepseq([(0, 0.095, 0), (0.2, -0.19, 0)])  # last support right: it leads for +angle
     assert_error(lambda: arc_centered(0.6, 0.0, 30, Side.RIGHT, plan=start), 1, "last_support")
     assert_error(lambda: arc_centered(0.0, 0.0, 30, Side.LEFT), None, "R > 0")
@@ -320,7 +399,7 @@ def test_arc_centered_requires_the_trailing_foot_first():
 
 def test_arc_centered_continues_a_plan():
     start = stepseq([(0, 0.095, 0), (0.2, -0.19, 0), (0.2, 0.19, 0)])  # last support left
-    plan = arc_centered(0.7, 0.0, 20, Side.LEFT, plan=start)
+    plan = arc_centered(0.7, 0.0, 20, Side.RIGHT, plan=start)
     left, right = start.final_feet()
     centre = 0.5 * (left.position + right.position) + np.array([0.7, 0.0])
     for step in plan.supports[len(start.supports) + 1 :]:  # the first landing also fixes the gap
@@ -356,8 +435,10 @@ def _segments_cross(p, q, r, s):
 
 
 def rectangles_overlap(dx, dy, yaw):
-    """Independent test: sole at (dx, dy, yaw) against the sole at the origin."""
-    a, b = _corners(0, 0, 0), _corners(dx, dy, yaw)
+    """Independent test: the sole reached by the stepseq triple (dx, dy, yaw) from the sole at the
+    origin, that is at (dx, dy) in its own frame turned by yaw, against the sole at the origin."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    a, b = _corners(0, 0, 0), _corners(c * dx - s * dy, s * dx + c * dy, yaw)
     if any(_inside(p, b) for p in a) or any(_inside(p, a) for p in b):
         return True
     return any(
@@ -439,7 +520,7 @@ def test_one_infeasible_step_is_found_at_its_index(steps, kind, data):
 
 def test_arc_centered_with_off_axis_centre():
     x, y = 0.6, 0.15
-    plan = arc_centered(x, y, 25, Side.LEFT)
+    plan = arc_centered(x, y, 25, Side.RIGHT)
     for step in plan.supports[1:]:
         distance = math.hypot(step.x - x, step.y - y)
         assert abs(distance - math.hypot(math.hypot(x, y), SPACING / 2)) < 1e-9

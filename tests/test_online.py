@@ -78,11 +78,15 @@ def test_text_commands_go_to_the_stack():
     walker = OnlineWalker(_generators()["qp"](), _prefix(3), ALIGNED)
     walker.advance(5)
     before = len(walker.plan.supports)
-    walker.apply_command(":stepseq 0.2 0.19 0 0.2 -0.19 0")
+    walker.apply_command(":stepseq 0.2 0.19 10 0.2 -0.19 0")
     supports = walker.plan.supports
     assert len(supports) == before + 2
-    expected = supports[before - 1].relative(0.2, 0.19, 0.0, supports[before - 1].side.other)
-    assert np.allclose(supports[before].position, expected.position)
+    # A turning step: heading + 10 deg, then (0.2, 0.19) in the NEW foot's frame (by hand).
+    last, yaw = supports[before - 1], supports[before - 1].yaw + np.radians(10)
+    expected = [last.x + 0.2 * np.cos(yaw) - 0.19 * np.sin(yaw),
+                last.y + 0.2 * np.sin(yaw) + 0.19 * np.cos(yaw), yaw]
+    np.testing.assert_allclose([supports[before].x, supports[before].y, supports[before].yaw],
+                               expected, atol=1e-12)
     walker.apply_command(":lastsupport")
     walker.apply_command(":finish")
     with pytest.raises(CommandError):

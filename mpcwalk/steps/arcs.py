@@ -3,6 +3,16 @@
 Both split the arc as the seed's equation 1.1 does: with ``R`` the radius and ``StepMax`` the
 largest step along the arc, ``NbOfSteps = theta R / StepMax`` steps of ``theta_steps = StepMax / R``
 each, then a last step of ``theta_last = theta - theta_steps * floor(NbOfSteps)``.
+
+The ``Foot`` argument (``first_support`` here). The seed has two sentences about it: "Foot the
+starting support foot (-1: Right, 1: Left)", and, for the footprint formula, "SF = -1 if the
+support is the left foot, and SF = 1 if the support foot is the right foot". The reading taken is
+jrl-walkgen's (the seed's C++ descendant): ``Foot`` is the first support foot of the arc's stack,
+that is the FIRST FOOT PLACED by the arc (jrl-walkgen sets the first relative step to
+``dy = Foot * feet spacing``, so ``Foot = -1`` puts the right foot down first, the robot standing
+on its left foot). The seed's ``SF`` is only the sign of that foot's lateral offset in its
+footprint formula, which is implemented here in closed form (feet on the ``R -+ spacing/2``
+circles, headings tangent).
 """
 
 from __future__ import annotations
@@ -47,24 +57,29 @@ def _arc_frames(
     first_support: Side,
     params: WalkingParameters,
     plan: FootstepPlan | None,
+    hint: str = "",
 ) -> tuple[Footstep, Footstep, tuple[Footstep, ...], list[Footstep]]:
     """Standing feet, supports so far, and the robot frames of an arc.
 
-    The frames (as left Footsteps) are the start frame turned by ``rotations`` [rad] about the
-    centre, with heading ``facing`` [rad] from the outward radius.
+    ``first_support`` is the first foot the arc places, so the robot stands on the other foot
+    (the plan's last support must be that other foot). The frames (as left Footsteps) are the
+    start frame turned by ``rotations`` [rad] about the centre, with heading ``facing`` [rad] from
+    the outward radius.
     """
     if not isinstance(first_support, Side):
         raise FootstepError(None, f"{name}: first_support must be a Side, not {first_support!r}")
+    standing = first_support.other
     if plan is None:
         left, right = standing_feet(feet_spacing=params.feet_spacing)
-        supports, origin, yaw = (left if first_support is Side.LEFT else right,), np.zeros(2), 0.0
+        supports, origin, yaw = (left if standing is Side.LEFT else right,), np.zeros(2), 0.0
     else:
         last = plan.supports[-1]
-        if first_support is not last.side:
+        if last.side is not standing:
             raise FootstepError(
                 len(plan.supports) - 1,
                 f"{name} continues from the plan's last support, the {last.side.value} foot, so "
-                f"first_support must be {last.side.name}, not {first_support.name}",
+                f"the first foot it places (first_support, Foot) must be {last.side.other.name} "
+                f"({last.side.other.sign:+d}), not {first_support.name}{hint}",
             )
         left, right, supports = plan.left_start, plan.right_start, plan.supports
         feet = plan.final_feet()
@@ -122,7 +137,8 @@ def arc(
     \Delta/2``, the other on ``R + \Delta/2``, both heading along the tangent. For ``x = 0``,
     ``y = sR`` this reads ``f_k = (r \sin\phi_k,\ s(R - r\cos\phi_k))``, ``\psi_k = s\phi_k``,
     with ``r = R - s\sigma\Delta/2`` (the seed's printed formula garbles it). Landing ``k`` is
-    the foot of alternating side, the swing foot (opposite ``first_support``) first. For ``x !=
+    the foot of alternating side, ``first_support`` first (the robot starts on the other foot;
+    see the module docstring for this reading of the seed's ``Foot``). For ``x !=
     0`` the start heading is not tangent and the first landing turns onto the tangent. The last
     two feet end ``\theta_s`` apart: finish with :func:`last_support`.
 
@@ -130,7 +146,8 @@ def arc(
         x: Centre abscissa in the robot frame [m].
         y: Centre ordinate in the robot frame [m], nonzero.
         angle_deg: Arc angle in degrees, negative to walk backwards.
-        first_support: Support foot at the start; with ``plan``, its last support.
+        first_support: The first foot placed (the seed's ``Foot``: ``Side.RIGHT`` for -1); the
+            robot stands on the other one, which with ``plan`` must be its last support.
         params: Walking parameters (``max_arc_step``, ``feet_spacing``, foot size).
         limits: Step limits.
         plan: Plan to continue, or None.
@@ -152,7 +169,7 @@ def arc(
     left, right, supports, frames = _arc_frames(
         "arc", (x, y), rotations, turn * math.pi / 2, first_support, params, plan
     )
-    sides = [first_support.other if k % 2 == 0 else first_support for k in range(len(frames))]
+    sides = [first_support if k % 2 == 0 else first_support.other for k in range(len(frames))]
     landings = [_foot_in(f, s, params.feet_spacing) for f, s in zip(frames, sides, strict=True)]
     return absolute_plan(left, right, supports + tuple(landings), params, limits)
 
@@ -180,19 +197,22 @@ def arc_centered(
     The feet sit at ``±\Delta/2`` along the tangent, at ``\sqrt{R^2 + \Delta^2/4}`` from ``c``.
     Each increment is two landings: the leading foot (on the side of travel: right for a positive
     angle, left for a negative one) then the trailing foot beside it, so the feet never cross and
-    end side by side. ``first_support`` must be the trailing foot.
+    end side by side. ``first_support`` is the first foot placed (the reading of the seed's
+    ``Foot`` in the module docstring), so it must be the leading foot, and the robot stands on
+    the trailing foot (with ``plan``, its last support).
 
     Args:
         x: Centre abscissa in the robot frame [m].
         y: Centre ordinate in the robot frame [m].
         angle_deg: Arc angle in degrees (positive: counter-clockwise seen from above).
-        first_support: Support foot at the start, the trailing foot.
+        first_support: The first foot placed, the leading foot (``Side.RIGHT``, the seed's -1,
+            for a positive angle).
         params: Walking parameters.
         limits: Step limits.
         plan: Plan to continue, or None.
 
     Raises:
-        FootstepError: If the centre is at the robot, ``first_support`` is the leading foot or
+        FootstepError: If the centre is at the robot, ``first_support`` is the trailing foot or
             does not match ``plan``, or a step is infeasible.
     """
     radius = math.hypot(x, y)
@@ -200,17 +220,17 @@ def arc_centered(
         raise FootstepError(None, "arc_centered: the centre must not be at the robot (R > 0)")
     angle = math.radians(angle_deg)
     rotations = _arc_angles(angle, radius, params.max_arc_step)
-    left, right, supports, frames = _arc_frames(
-        "arc_centered", (x, y), rotations, math.pi, first_support, params, plan
-    )
     lead = Side.RIGHT if angle > 0.0 else Side.LEFT
-    if frames and first_support is lead:
+    if rotations and isinstance(first_support, Side) and first_support is not lead:
         raise FootstepError(
-            len(supports) - 1,
+            None if plan is None else len(plan.supports) - 1,
             f"arc_centered with angle_deg={angle_deg:g} moves the robot to its {lead.value}, so "
-            f"the {lead.value} foot leads and the first support must be the {lead.other.value} "
-            f"(trailing) foot, not the {lead.value} one"
-            + (" (call last_support first)" if plan is not None else ""),
+            f"the {lead.value} foot leads and steps first: first_support (Foot) must be "
+            f"{lead.name} ({lead.sign:+d}), not the {first_support.value} (trailing) foot",
         )
+    left, right, supports, frames = _arc_frames(
+        "arc_centered", (x, y), rotations, math.pi, first_support, params, plan,
+        hint=" (put the trailing foot down first, e.g. with last_support)",
+    )
     landings = [_foot_in(f, s, params.feet_spacing) for f in frames for s in (lead, lead.other)]
     return absolute_plan(left, right, supports + tuple(landings), params, limits)

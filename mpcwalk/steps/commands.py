@@ -9,8 +9,8 @@ Commands (units as in the seed's interface):
 
 ===========================  ===================================================================
 ``:stepseq dx dy dth ...``   relative steps, :func:`~mpcwalk.steps.footsteps.stepseq` ([m, m, deg])
-``:arc x y angle foot``      :func:`~mpcwalk.steps.footsteps.arc`; ``foot`` 1 left, -1 right
-``:arccentered x y a foot``  :func:`~mpcwalk.steps.footsteps.arc_centered`
+``:arc x y angle foot``      :func:`~mpcwalk.steps.arcs.arc`; ``foot``: first foot placed, 1 left, -1 right
+``:arccentered x y a foot``  :func:`~mpcwalk.steps.arcs.arc_centered` (``foot`` as for ``:arc``)
 ``:lastsupport``             :func:`~mpcwalk.steps.footsteps.last_support`
 ``:finish``                  the current plan becomes a finished walk
 ``:omega deg``               landing angle in degrees (stored in [rad] as ``landing_angle``)

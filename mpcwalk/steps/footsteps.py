@@ -84,13 +84,25 @@ class Footstep:
         return transform
 
     def relative(self, dx: float, dy: float, dyaw: float, side: Side) -> Footstep:
-        """The footstep at ``(dx, dy, dyaw)`` [m, m, rad] expressed in this foot's frame."""
-        x, y = self.position + rotation_2d(self.yaw) @ np.array([dx, dy])
-        return Footstep(float(x), float(y), self.yaw + dyaw, side)
+        """The next footstep of a ``stepseq`` triple ``(dx, dy, dyaw)`` [m, m, rad] from this foot.
+
+        Its heading is this heading plus ``dyaw``, and ``(dx, dy)`` is expressed in the frame of
+        the NEW foot (the seed's "v_i ... expressed in the reference frame of support foot k"; its
+        descendant jrl-walkgen composes the rotation first, then the translation):
+        ``p_new = p + R(yaw + dyaw) (dx, dy)``. :meth:`in_frame_of` is the inverse.
+        """
+        yaw = self.yaw + dyaw
+        x, y = self.position + rotation_2d(yaw) @ np.array([dx, dy])
+        return Footstep(float(x), float(y), yaw, side)
 
     def in_frame_of(self, reference: Footstep) -> tuple[float, float, float]:
-        """This footstep as ``(dx, dy, dyaw)`` [m, m, rad] in the frame of ``reference``."""
-        dx, dy = rotation_2d(reference.yaw).T @ (self.position - reference.position)
+        """This footstep as the triple ``(dx, dy, dyaw)`` [m, m, rad] that reaches it from ``reference``.
+
+        ``dyaw`` is the change of heading (wrapped to ``[-pi, pi]``) and ``(dx, dy)`` the
+        displacement from ``reference`` expressed in THIS foot's frame, so that
+        ``reference.relative(*self.in_frame_of(reference), self.side) == self``.
+        """
+        dx, dy = rotation_2d(self.yaw).T @ (self.position - reference.position)
         dyaw = math.remainder(self.yaw - reference.yaw, 2 * math.pi)
         return float(dx), float(dy), dyaw
 
@@ -250,10 +262,12 @@ def check_feasibility(
 ) -> None:
     """Check every landing of a plan against the step limits.
 
-    Each landing ``supports[k]`` (``k >= 1``) is expressed in the frame of ``supports[k - 1]`` as
-    ``(dx, dy, dyaw)`` and must satisfy :class:`~mpcwalk.params.FeasibilityLimits`. The standing
-    feet must not cross (the right foot at least ``min_width`` to the right of the left foot) nor
-    overlap. Nothing is checked if ``limits.enabled`` is False.
+    Each landing ``supports[k]`` (``k >= 1``) is expressed as the ``stepseq`` triple
+    ``(dx, dy, dyaw)`` that reaches it from ``supports[k - 1]`` (:meth:`Footstep.in_frame_of`:
+    ``(dx, dy)`` in the landing foot's frame) and must satisfy
+    :class:`~mpcwalk.params.FeasibilityLimits`. The standing feet must not cross (the right foot
+    at least ``min_width`` to the right of the left foot) nor overlap. Nothing is
+    checked if ``limits.enabled`` is False.
 
     Args:
         plan: The plan to check.
@@ -300,11 +314,20 @@ def stepseq(
 ) -> FootstepPlan:
     """Support feet from relative steps, the seed's ``:stepseq``.
 
-    Each triple ``(dx, dy, dtheta_deg)`` [m, m, degrees] is the next support foot in the frame
-    of the previous support foot. Without ``plan``, the first triple is relative to the initial
-    CoM ground projection (origin, heading 0): it places the first support, whose side follows
-    the sign of ``dy``; the other foot stands at the mirror image through the origin (position
-    negated, same yaw), so the CoM starts above the midpoint of the feet. Sides then alternate.
+    Each triple ``(dx, dy, dtheta_deg)`` [m, m, degrees] places the next support foot from the
+    previous one: its heading is the previous heading plus ``dtheta``, and ``(dx, dy)`` is
+    expressed in the frame of the NEW support foot (:meth:`Footstep.relative`). This is the
+    reading of the seed's arc derivation ("v_i ... expressed in the reference frame of support
+    foot k") and of its descendant jrl-walkgen, which turns the support frame by ``theta_i``
+    before it adds the translation. For example, from a left support at ``(0, 0.095)`` heading 0,
+    the step ``(-0.04, -0.2324, 4.6646)`` puts the right foot at heading ``th = 4.6646 deg`` and
+    ``(-0.04 cos th + 0.2324 sin th, 0.095 - 0.04 sin th - 0.2324 cos th)``.
+
+    Without ``plan``, the first triple is relative to the initial CoM ground projection (origin,
+    heading 0), by the same rule: it places the first support, whose side follows the sign of
+    ``dy``; the other foot stands at the mirror image through the origin (position negated, same
+    yaw), so the CoM starts above the midpoint of the feet. Sides then alternate. The step limits
+    (:func:`check_feasibility`) apply to the triples as given.
     With ``plan``, every triple continues from ``plan.supports[-1]``. A ``dy`` of the wrong sign
     is not fixed: the crossing step is rejected.
 
@@ -331,7 +354,8 @@ def stepseq(
                 "(dy > 0 left, dy < 0 right), e.g. 0 0.095 0"
             )
         else:
-            supports.append(Footstep(dx, dy, dtheta, Side.LEFT if dy > 0.0 else Side.RIGHT))
+            side = Side.LEFT if dy > 0.0 else Side.RIGHT
+            supports.append(Footstep(0.0, 0.0, 0.0, side).relative(dx, dy, dtheta, side))
     if not supports:
         raise FootstepError(None, "stepseq needs at least one step (dx dy dtheta_deg)")
     if plan is None:

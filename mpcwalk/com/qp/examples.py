@@ -17,8 +17,10 @@ def example_plan(step_count: int = 3, step_length: float = 0.2, turn: float = 0.
     """A walk for examples, tests and benchmarks, built directly as support feet.
 
     From the standing feet (``feet_spacing`` apart, CoM at the origin), ``step_count`` landings
-    of ``(step_length, +-step_width, turn)`` [m, m, rad], each in the previous support's frame,
-    the first support being the right foot; then the feet side by side.
+    of ``(step_length, +-step_width, turn)`` [m, m, rad], each a ``stepseq`` triple (heading
+    turned by ``turn``, then ``(dx, dy)`` in the new support's frame,
+    :meth:`~mpcwalk.steps.footsteps.Footstep.relative`), the first support being the right foot;
+    then the feet side by side.
 
     Args:
         step_count: Number of landings before the closing step.
@@ -42,15 +44,15 @@ def example_plan(step_count: int = 3, step_length: float = 0.2, turn: float = 0.
     return FootstepPlan(left, right, tuple(supports))
 
 
-def example_violating_plan(step_length: float = 0.2, step_width: float = 0.4, turn: float = 0.3,
+def example_violating_plan(step_length: float = 0.2, step_width: float = 0.44, turn: float = 0.25,
                            step_count: int = 4) -> tuple[FootstepPlan, WalkingParameters]:
     """A walk on which preview control's ZMP leaves its support polygons and the QP's does not.
 
     Wide, turning steps at a brisk pace with a short preview (:func:`example_plan` with
-    ``(0.2 m, 0.4 m, 0.3 rad)`` steps, within the default
+    ``(0.2 m, 0.44 m, 0.25 rad)`` steps, within the default
     :class:`~mpcwalk.params.FeasibilityLimits`): 0.6 s single support, 0.02 s double support,
-    0.8 s preview. Preview control's ZMP leaves the support foot by 14.7 mm just after the
-    second landing (t = 2.035 s); the QP with ``QpParameters(period=0.02, horizon_time=0.8)``
+    0.8 s preview. Preview control's ZMP leaves the support foot by 14.9 mm just before the
+    second landing's double support (t = 2.035 s); the QP with ``QpParameters(period=0.02, horizon_time=0.8)``
     (the double support is one MPC period) keeps it inside.
 
     Returns:
