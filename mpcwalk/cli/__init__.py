@@ -1,4 +1,4 @@
-"""Command line: ``mpcwalk walk``, ``gains``, ``compare``, ``bench``; one module per subcommand.
+"""Command line: ``mpcwalk walk``, ``gains``, ``compare``, ``bench``, ``push-study``, one module each.
 
 Each subcommand module is a thin layer over a library pipeline (:mod:`mpcwalk.com.pipeline`,
 :mod:`mpcwalk.bench`). Every command exits with status 2 and a one-line message on bad input.
@@ -11,14 +11,14 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import MpcwalkError
-from . import bench, compare, gains, walk
+from . import bench, compare, gains, push_study, walk
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mpcwalk`` command."""
     parser = argparse.ArgumentParser(prog="mpcwalk", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
-    for module in (walk, gains, compare, bench):
+    for module in (walk, gains, compare, bench, push_study):
         module.add_parser(commands)
     return parser
 

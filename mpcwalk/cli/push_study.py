@@ -1,0 +1,82 @@
+"""``mpcwalk push-study``: the largest push survived per generator, direction and phase, on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..errors import MpcwalkError
+from ..sim.push_setting import DIRECTIONS, PHASES
+from ..sim.study import MODEL_GENERATORS, StudyConfig, run_study
+from ..sim.sweep import LOCAL_WORKERS, study_client
+
+#: Columns of the printed table (the CSV, JSON and Parquet files hold them all).
+SHOWN = ("generator", "direction", "phase", "push_time", "capture_point_limit", "capture_point_limit_dcm",
+         "impulse_survived", "fraction_of_limit", "fraction_of_limit_dcm", "trials")
+
+
+def add_parser(commands) -> None:
+    """Register ``push-study``."""
+    study = commands.add_parser("push-study", help="largest push survived, beside the capture-point limit")
+    study.add_argument("--scheduler", metavar="ADDRESS",
+                       help="address of a running Dask scheduler (default: a local cluster of this machine)")
+    study.add_argument("--workers", type=int, default=LOCAL_WORKERS,
+                       help="worker processes of the local cluster (default: %(default)s)")
+    study.add_argument("--serial", action="store_true", help="run the tasks in this process, without Dask")
+    study.add_argument("--model", choices=sorted(MODEL_GENERATORS), default=StudyConfig.model,
+                       help="what a trial runs (default: %(default)s)")
+    study.add_argument("--robot", default=StudyConfig.robot, help="robot name (default: %(default)s)")
+    study.add_argument("--generators", nargs="+", help="controllers to compare (default: all of the model's)")
+    study.add_argument("--directions", nargs="+", choices=DIRECTIONS, default=list(DIRECTIONS))
+    study.add_argument("--phases", nargs="+", choices=PHASES, default=list(PHASES))
+    study.add_argument("--push-duration", type=float, default=StudyConfig.push_duration,
+                       help="how long each push is held [s]; the force is bisected (default: %(default)s)")
+    study.add_argument("--force-tolerance", type=float, default=StudyConfig.force_tolerance,
+                       help="width of the final force bracket [N] (default: %(default)s)")
+    study.add_argument("--json", action="store_true", help="print the table as JSON records")
+    study.add_argument("--out", type=Path, help="write the table: FILE.csv, FILE.json or FILE.parquet")
+    study.add_argument("--plot", type=Path, help="figure of the impulses against the limits (PNG)")
+    study.add_argument("--no-progress", action="store_true", help="no progress bar")
+    study.set_defaults(handler=command_push_study)
+
+
+def write_table(table, path: Path) -> None:
+    """Write the study table as CSV, JSON records or Parquet, chosen by the file suffix."""
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        table.to_csv(path, index=False)
+    elif suffix == ".json":
+        path.write_text(table.to_json(orient="records", indent=1))
+    elif suffix == ".parquet":
+        table.to_parquet(path, index=False)
+    else:
+        raise MpcwalkError(f"--out {path}: the suffix must be .csv, .json or .parquet")
+
+
+def command_push_study(args: argparse.Namespace) -> int:
+    """``mpcwalk push-study``."""
+    if args.workers < 1:
+        raise MpcwalkError(f"--workers {args.workers}: at least one worker")
+    config = StudyConfig(model=args.model, robot=args.robot, generators=tuple(args.generators or ()),
+                         directions=tuple(args.directions), phases=tuple(args.phases),
+                         push_duration=args.push_duration, force_tolerance=args.force_tolerance)
+    if args.out is not None and args.out.suffix.lower() not in (".csv", ".json", ".parquet"):
+        raise MpcwalkError(f"--out {args.out}: the suffix must be .csv, .json or .parquet")
+    if args.serial:
+        table = run_study(config, None, progress=not args.no_progress)
+    else:
+        with study_client(args.scheduler, args.workers) as client:
+            table = run_study(config, client, progress=not args.no_progress)
+    if args.out is not None:
+        write_table(table, args.out)
+    if args.plot is not None:
+        from ..sim.study_plot import plot_push_study
+
+        plot_push_study(table, args.plot)
+    if args.json:
+        records = json.loads(table.to_json(orient="records"))
+        print(json.dumps(records, indent=1))
+    else:
+        print(table[list(SHOWN)].to_string(index=False, na_rep="-", float_format=lambda v: f"{v:.3g}"))
+    return 0

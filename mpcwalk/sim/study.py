@@ -1,0 +1,201 @@
+"""The push-recovery study: the largest push survived, beside the capture-point limit.
+
+For every generator, push direction and push time (:mod:`mpcwalk.sim.push_setting`) the study
+finds, by bisection (:mod:`mpcwalk.sim.bisection`), the largest push force held for a fixed
+duration (0.1 s by default, the issue's test push) that the robot survives; the impulse is that
+force times the duration. Fixing the duration and bisecting the force keeps every trial's push
+equally long, so the trials differ in one number only.
+
+Each case is one task, a :class:`PushTask` of plain values that a Dask worker can run alone
+(:func:`run_push_task`): it re-plans the walk, computes the capture-point limits of
+:class:`~mpcwalk.sim.push_setting.PushSetting` and bisects. :func:`run_study` maps the tasks
+serially or on a cluster (:mod:`mpcwalk.sim.sweep`) and returns one table row per task.
+
+Models, that is, what a trial runs:
+
+- ``lipm``: the fixed-stance linear inverted pendulum of :mod:`mpcwalk.sim.lipm_push`, started
+  from the planned CoM state, with its one controller ``fixed-stance``. Its threshold is known in
+  closed form, which tests the study itself.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+from ..errors import ParameterError
+from ..params import WalkingParameters
+from .bisection import largest_survived
+from .capture import finite_push_factor
+from .lipm_push import FixedStanceLipm
+from .push_setting import DIRECTIONS, PHASES, STUDY_STEPS, PushSetting, planned_walk, push_setting
+from .sweep import run_sweep
+
+#: The controllers each model can run.
+MODEL_GENERATORS = {"lipm": ("fixed-stance",)}
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """What the push study sweeps and how finely.
+
+    Attributes:
+        model: What a trial runs, a key of :data:`MODEL_GENERATORS`.
+        robot: Robot name (its mass, unless ``mass`` is given).
+        generators: Controllers compared; empty means all of the model's.
+        directions: Push directions (:data:`~mpcwalk.sim.push_setting.DIRECTIONS`).
+        phases: Push times (:data:`~mpcwalk.sim.push_setting.PHASES`).
+        steps: The walk, stepseq triples ``"dx dy dtheta_deg ..."``.
+        support_index: The pushed single support (0-based).
+        push_duration: How long each push is held [s]; the force is bisected.
+        force_tolerance: Width of the final force bracket [N].
+        first_force_factor: The first force probed is this times the capture-point limit (the
+            larger of its two readings) divided by the duration.
+        max_expansions: Doublings of the first force while it is survived.
+        mass: Mass [kg] of the pushed robot; None reads it from the robot model.
+    """
+
+    model: str = "lipm"
+    robot: str = "hrp2like"
+    generators: tuple[str, ...] = ()
+    directions: tuple[str, ...] = DIRECTIONS
+    phases: tuple[str, ...] = PHASES
+    steps: str = STUDY_STEPS
+    support_index: int = 2
+    push_duration: float = 0.1
+    force_tolerance: float = 10.0
+    first_force_factor: float = 1.5
+    max_expansions: int = 2
+    mass: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.model not in MODEL_GENERATORS:
+            raise ParameterError("model", self.model, f"one of {', '.join(MODEL_GENERATORS)}")
+        allowed = MODEL_GENERATORS[self.model]
+        for name, values, choices in (("generators", self.generators, allowed),
+                                      ("directions", self.directions, DIRECTIONS),
+                                      ("phases", self.phases, PHASES)):
+            wrong = [value for value in values if value not in choices]
+            if wrong:
+                raise ParameterError(name, wrong, f"values among {', '.join(choices)}")
+        for name in ("push_duration", "force_tolerance", "first_force_factor"):
+            if not getattr(self, name) > 0.0:
+                raise ParameterError(name, getattr(self, name), "must be > 0")
+        if self.mass is not None and not self.mass > 0.0:
+            raise ParameterError("mass", self.mass, "must be > 0 (or None: the robot's mass)")
+
+    @property
+    def compared_generators(self) -> tuple[str, ...]:
+        """The generators swept (all of the model's when none are named)."""
+        return self.generators or MODEL_GENERATORS[self.model]
+
+
+@dataclass(frozen=True)
+class PushTask:
+    """One cell of the study: a generator, a direction and a push time, with the study's settings.
+
+    Attributes:
+        index: Position of the task in the study (the row order of the table).
+        config: The study settings.
+        generator: The controller under test.
+        direction: The push direction name.
+        phase: The push time name.
+    """
+
+    index: int
+    config: StudyConfig
+    generator: str
+    direction: str
+    phase: str
+
+
+def study_tasks(config: StudyConfig) -> list[PushTask]:
+    """Every ``generator x direction x phase`` task of a study, in table order."""
+    cells = [(g, d, p) for g in config.compared_generators for d in config.directions for p in config.phases]
+    return [PushTask(index, config, *cell) for index, cell in enumerate(cells)]
+
+
+def walking_parameters(robot: str) -> WalkingParameters:
+    """The walking parameters of the study walk for a robot (its feet, the seed's timing)."""
+    from ..body.robots import robot_description
+
+    description = robot_description(robot)
+    return WalkingParameters(foot_length=description.foot_length, foot_width=description.foot_width,
+                             feet_spacing=description.feet_spacing)
+
+
+@lru_cache(maxsize=8)
+def robot_mass(robot: str) -> float:
+    """Total mass of a robot's model [kg] (pinocchio)."""
+    from ..body.robots import load_model, robot_description
+    from ..optional import pinocchio
+
+    return float(pinocchio().computeTotalMass(load_model(robot_description(robot))))
+
+
+def lipm_survives(setting: PushSetting, mass: float, force: float, duration: float) -> bool:
+    """One trial of the ``lipm`` model: the fixed-stance pendulum from the planned CoM state."""
+    model = FixedStanceLipm(mass, setting.omega, setting.polygon, setting.com_position, setting.com_velocity)
+    return model.simulate(force * setting.direction, duration).survived
+
+
+def run_push_task(task: PushTask) -> dict[str, Any]:
+    """Bisect the largest force survived in one case; one row of the study table.
+
+    The row holds the case, the planned CoM state, the capture-point limits (from the CoM, the
+    issue's figure, and from the capture point), the factor by which a push held for the study's
+    duration may exceed them (:func:`~mpcwalk.sim.capture.finite_push_factor`), the force
+    bracket, the impulse survived and its fractions of both limits, the number of trials and the
+    task's wall time.
+    """
+    started = time.perf_counter()
+    config = task.config
+    params = walking_parameters(config.robot)
+    reference, planned = planned_walk(config.steps, params)
+    setting = push_setting(reference, planned, task.phase, task.direction, config.support_index)
+    mass = config.mass if config.mass is not None else robot_mass(config.robot)
+    limits = setting.limits(mass)
+    duration = config.push_duration
+    scale = max(limits["capture_point_limit"], limits["capture_point_limit_dcm"], 1.0)
+    first = config.first_force_factor * scale / duration
+    if config.model == "lipm":
+        def survives(force: float) -> bool:
+            return lipm_survives(setting, mass, force, duration)
+    result = largest_survived(survives, first, config.force_tolerance, config.max_expansions)
+    impulse = None if result.largest_survived is None else result.largest_survived * duration
+
+    def fraction(limit: float) -> float:
+        return float("nan") if impulse is None or limit <= 0.0 else impulse / limit
+
+    return {
+        "robot": config.robot, "model": config.model, "generator": task.generator,
+        "direction": task.direction, "phase": task.phase, "stance": setting.stance,
+        "push_time": setting.time, "push_duration": duration, "mass": mass, "omega": setting.omega,
+        "com_x": float(setting.com_position[0]), "com_y": float(setting.com_position[1]),
+        "com_vx": float(setting.com_velocity[0]), "com_vy": float(setting.com_velocity[1]),
+        **limits, "finite_push_factor": finite_push_factor(setting.omega, duration),
+        "force_survived": result.largest_survived, "force_failed": result.smallest_failed,
+        "impulse_survived": impulse,
+        "fraction_of_limit": fraction(limits["capture_point_limit"]),
+        "fraction_of_limit_dcm": fraction(limits["capture_point_limit_dcm"]),
+        "trials": result.evaluations, "task_seconds": time.perf_counter() - started,
+    }
+
+
+def run_study(config: StudyConfig, client: Any | None = None, progress: bool = True):
+    """Run every task of a study and return the table (a :class:`pandas.DataFrame`, one row a task).
+
+    Args:
+        config: The study.
+        client: A :class:`distributed.Client` (:func:`mpcwalk.sim.sweep.study_client`), or None to
+            run the tasks one after the other in this process.
+        progress: Show a progress bar advanced as tasks finish.
+    """
+    from ..optional import import_optional
+
+    pandas = import_optional("pandas", "pandas", "study")
+    rows = run_sweep(run_push_task, study_tasks(config), client, progress, description="push study")
+    return pandas.DataFrame.from_records(rows)
+

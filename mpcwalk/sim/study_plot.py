@@ -1,0 +1,71 @@
+"""The push-study figure: the impulse survived per case and generator, beside the capture-point limits."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+#: Readable names of the push times.
+PHASE_LABELS = {"single_start": "start of\nsingle support", "single_middle": "mid\nsingle support",
+                "double": "double\nsupport"}
+
+
+def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> Path:
+    """Grouped bars of the impulse survived, the bracket of the bisection, and the limits.
+
+    One panel per push direction; in each, one group of bars per push time and one bar per
+    generator (its height the largest impulse survived, a thin line up to the smallest that
+    failed). Black ticks mark the capture-point limit ``m omega d`` from the CoM, grey ticks the
+    same limit from the capture point, dotted ticks the latter for a push held the study's duration.
+
+    Args:
+        table: The study table (:func:`mpcwalk.sim.study.run_study`).
+        path: PNG file to write.
+        title: Figure title; a default names the robot and the push duration.
+
+    Returns:
+        The path written.
+    """
+    path = Path(path)
+    directions = list(dict.fromkeys(table["direction"]))
+    phases = list(dict.fromkeys(table["phase"]))
+    generators = list(dict.fromkeys(table["generator"]))
+    figure, axes = plt.subplots(1, len(directions), figsize=(5.2 * len(directions), 4.4), sharey=True,
+                                squeeze=False)
+    width = 0.8 / len(generators)
+    for panel, direction in zip(axes[0], directions):
+        rows = table[table["direction"] == direction]
+        for number, generator in enumerate(generators):
+            mine = rows[rows["generator"] == generator].set_index("phase").reindex(phases)
+            x = np.arange(len(phases)) - 0.4 + width * (number + 0.5)
+            survived = mine["impulse_survived"].astype(float).fillna(0.0).to_numpy()
+            failed = (mine["force_failed"].astype(float) * mine["push_duration"]).to_numpy()
+            panel.bar(x, survived, width * 0.9, label=generator, color=f"C{number}")
+            panel.vlines(x, survived, failed, color=f"C{number}", lw=1.0)
+        limits = rows.drop_duplicates("phase").set_index("phase").reindex(phases)
+        x = np.arange(len(phases))
+        dcm = limits["capture_point_limit_dcm"].to_numpy()
+        panel.hlines(limits["capture_point_limit"], x - 0.45, x + 0.45, color="k", lw=2.0,
+                     label="m ω d (d from the CoM)")
+        panel.hlines(dcm, x - 0.45, x + 0.45, color="0.55", lw=2.0, ls="--",
+                     label="m ω d (d from the capture point)")
+        panel.hlines(dcm * limits["finite_push_factor"].to_numpy(), x - 0.45, x + 0.45, color="0.55",
+                     lw=1.2, ls=":", label="the same, push held the study's duration")
+        panel.set_xticks(x, [PHASE_LABELS.get(phase, phase) for phase in phases])
+        panel.set_title(f"{direction} push")
+        panel.grid(axis="y", alpha=0.3)
+    axes[0][0].set_ylabel("impulse [N s]")
+    axes[0][-1].legend(fontsize="small", loc="upper right")
+    first = table.iloc[0]
+    figure.suptitle(title or f"Largest push survived ({first['robot']}, {first['model']}, "
+                    f"force held {first['push_duration']:g} s)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+    return path
