@@ -33,6 +33,7 @@ from .errors import (
     MpcwalkError,
     NoSolutionFound,
     ParameterError,
+    ReferenceMismatch,
     RobotNotFound,
 )
 from .params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
@@ -74,6 +75,7 @@ __all__ = [
     "NoSolutionFound",
     "OnlineWalker",
     "ParameterError",
+    "ReferenceMismatch",
     "PhaseKind",
     "PreviewController",
     "PreviewGains",

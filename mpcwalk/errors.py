@@ -47,6 +47,26 @@ class FootstepError(MpcwalkError, ValueError):
         super().__init__(f"{where}: {reason}")
 
 
+class ReferenceMismatch(MpcwalkError, ValueError):
+    """Two values that must belong together do not.
+
+    A trajectory and its reference, or gains and a reference, differ in length, sampling
+    period, CoM height or gravity.
+
+    Attributes:
+        quantity: What differs (``sample_count``, ``sampling_period``, ``com_height``, ...).
+        expected: The value of the first argument (the trajectory, the gains, the controller).
+        got: The value of the reference.
+    """
+
+    def __init__(self, quantity: str, expected: Any, got: Any, what: str = "the reference"):
+        self.quantity = quantity
+        self.expected = expected
+        self.got = got
+        super().__init__(f"{what} does not match: {quantity}={got!r} where {expected!r} is needed; "
+                         "use the reference the trajectory or gains were made for")
+
+
 class CommandError(MpcwalkError, ValueError):
     """A text command (``:stepseq ...``) could not be parsed.
 

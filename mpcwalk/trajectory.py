@@ -20,6 +20,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from .errors import ReferenceMismatch
 from .params import WalkingParameters
 
 
@@ -102,9 +103,15 @@ class WalkTrajectory:
             jerks: ``(K, 2)`` jerks applied from each sample to the next [m/s^3].
             generator: Name of the generator.
             diagnostics: Generator-specific figures.
+
+        Raises:
+            ReferenceMismatch: If ``states`` or ``jerks`` do not have one row per sample.
         """
         params = reference.params
         count = reference.sample_count
+        for name, array in (("states", states), ("jerks", jerks)):
+            if len(array) != count:
+                raise ReferenceMismatch(f"sample_count of {name}", len(array), count)
         height = np.full((count, 1), params.com_height)
         zeros = np.zeros((count, 1))
         zmp = states[:, 0, :] - params.zmp_to_com_ratio * states[:, 2, :]

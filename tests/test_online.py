@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from mpcwalk.com.history import FullHistory
 from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, example_plan, zmp_margin
 from mpcwalk.com.online import OnlineWalker, PreviewStreaming, run_generator
 from mpcwalk.com.preview import PreviewController, compute_gains
@@ -33,7 +34,7 @@ def _generators():
 def test_steps_appended_before_they_are_seen_give_the_offline_walk(name):
     make = _generators()[name]
     offline = run_generator(make(), zmp_reference(FULL, ALIGNED))
-    walker = OnlineWalker(make(), _prefix(3), ALIGNED)
+    walker = OnlineWalker(make(), _prefix(3), ALIGNED, history=FullHistory())
     walker.advance_to(1.5)  # the end of the short plan is not in the 1.6 s window yet
     walker.append(FULL.supports[3:])
     online = walker.run_to_end()
@@ -47,22 +48,27 @@ def test_steps_appended_before_they_are_seen_give_the_offline_walk(name):
 def test_replacing_a_future_step_replans_from_the_current_state(name):
     make = _generators()[name]
     original = run_generator(make(), zmp_reference(FULL, ALIGNED))
-    walker = OnlineWalker(make(), FULL, ALIGNED)
+    walker = OnlineWalker(make(), FULL, ALIGNED, history=FullHistory())
     walker.advance_to(2.0)  # in the first single support
     changed_at = walker.sample
     first_open = walker.first_open_support()
     assert first_open == 2  # supports[1] is landing now, supports[2] has not started
-    new_step = FULL.supports[1].relative(0.1, 0.25, -0.2, Side.RIGHT)
+    new_step = FULL.supports[1].relative(0.1, -0.25, -0.2, Side.RIGHT)
     closing = new_step.relative(0.0, ALIGNED.feet_spacing, 0.0, Side.LEFT)
     walker.replace([new_step, closing])
+    assert walker.rolling.support(2) == new_step
     trajectory = walker.run_to_end()
     # The past is untouched, the future follows the new footsteps.
     np.testing.assert_allclose(trajectory.com_position[:changed_at],
                                original.com_position[:changed_at], atol=1e-12)
     assert np.allclose(trajectory.right_foot[-1, [0, 1, 5]], [new_step.x, new_step.y, new_step.yaw])
-    assert walker.plan.supports[2] == new_step
+    # The walked reference is the offline reference of the new plan.
+    offline = zmp_reference(FootstepPlan(FULL.left_start, FULL.right_start,
+                                         FULL.supports[:2] + (new_step, closing)), ALIGNED)
+    np.testing.assert_allclose(trajectory.zmp_reference, offline.zmp, atol=1e-12)
+    np.testing.assert_allclose(trajectory.right_foot, offline.right_foot, atol=1e-12)
     if name == "qp":
-        assert zmp_margin(trajectory, walker.reference).min() >= 0.02 - 1e-6
+        assert zmp_margin(trajectory, offline).min() >= 0.02 - 1e-6
 
 
 def test_started_steps_cannot_change():
@@ -71,7 +77,7 @@ def test_started_steps_cannot_change():
     moved = FULL.supports[1].relative(0.05, 0.0, 0.0, Side.LEFT)
     with pytest.raises(FootstepError, match="already under way"):
         walker.replace([moved, *FULL.supports[2:]], first_index=1)
-    assert walker.plan is FULL  # unchanged
+    assert walker.plan.supports == FULL.supports[walker.support_offset:]  # unchanged
 
 
 def test_text_commands_go_to_the_stack():

@@ -42,12 +42,14 @@ from ..geometry import signed_distance_inside
 from ..params import PreviewWeights, WalkingParameters
 from ..steps.reference import ZmpReference
 from ..trajectory import WalkTrajectory
+from .consistency import check_trajectory_matches
 from .online import CycleOutput, PreviewStreaming, run_generator
 from .preview import PreviewController, compute_gains
 from .qp.condensed import CondensedQp
 from .qp.constraints import PolygonTable
 from .qp.examples import example_plan, example_violating_plan, example_violating_reference
 from .qp.factory import make_backend
+from .qp.layout import ReferenceLayout, update_layout
 from .qp.params import ConstraintSampling, CostKind, QpParameters, TerminalCondition
 from .qp.problem import CycleData, herdt_cost, prediction, preview_cost
 from .qp.sampling import KeySampler
@@ -85,26 +87,6 @@ class QpState:
     previous_jerk: np.ndarray
     sample: int = 0
     cycle: int = 0
-
-
-@dataclass
-class ReferenceLayout:
-    """What a controller derives once from a reference and reuses at every cycle.
-
-    Attributes:
-        reference: The reference it was derived from (compared by identity).
-        table: Half-planes of every phase's support polygon.
-        starts: ``(P,)`` first sample of every phase.
-        norm_sums: ``(P, E)`` ``|n_x| + |n_y|`` of every phase's rows, for the interpolation shrink.
-        capacity: Constraint samples of the longest cycle so far; grows, never shrinks, so that
-            the QP keeps its dimensions.
-    """
-
-    reference: ZmpReference
-    table: PolygonTable
-    starts: np.ndarray
-    norm_sums: np.ndarray
-    capacity: int
 
 
 class QpWalkingMpc:
@@ -209,62 +191,44 @@ class QpWalkingMpc:
             )
 
     def _reference_layout(self, reference: ZmpReference) -> ReferenceLayout:
+        """The layout of ``reference``, updated from the previous one where it changed."""
         if self._layout is None or self._layout.reference is not reference:
             self.check_reference(reference)
-            starts = np.array([phase.start_sample for phase in reference.schedule.phases])
-            table = PolygonTable.from_reference(reference)
-            # |n_x| + |n_y| of every phase's rows, for the interpolation shrink.
-            norm_sums = np.abs(table.normals).sum(axis=2)
-            self._layout = ReferenceLayout(reference, table, starts, norm_sums,
-                                           self.sampler.capacity(starts))
+            self._layout = update_layout(self._layout, reference, self.sampler,
+                                         self.prediction.fine_count)
             workspace = getattr(self.backend, "workspace", None)
             if workspace is not None and self.condensed.constrained:
-                rows = self._row_bound(table, starts)
+                rows = self._row_bound(self._layout)
                 workspace.row_capacity = max(workspace.row_capacity or 0, rows)
         return self._layout
 
-    def _row_bound(self, table: PolygonTable, starts: np.ndarray) -> int:
-        """Upper bound on the constraining (finite) inequality rows of any cycle of a reference.
+    def _row_bound(self, layout: ReferenceLayout) -> int:
+        """Upper bound on the constraining (finite) inequality rows of any cycle so far.
 
-        A cycle at ``k`` constrains the polygon edges of ``k + j`` for ``j`` in the sampler's
-        fixed steps, plus the last and first samples of the phases starting in ``(k, k + N m]``
-        (:meth:`KeySampler.steps`); the bound counts both sets for every ``k``, then adds the
+        The polygon rows (:func:`~mpcwalk.com.qp.layout.edge_row_bound`), plus the
         acceleration and terminal rows.
         """
-        edges = np.isfinite(table.offsets).sum(axis=1)[table.phase_index]  # (K,) per sample
-        count = len(edges)
-        fine = self.prediction.fine_count
-        sampler = self.sampler
-        keyed = sampler.bounds_acceleration
-        fixed = sampler._grid if keyed else sampler.steps(0, np.zeros(0, dtype=int))
-        samples = np.arange(count)
-        total = edges[np.minimum(samples[:, None] + fixed[None, :], count - 1)].sum(axis=1)
-        if keyed:
-            boundary = np.zeros(count + fine + 1, dtype=np.int64)
-            inside = starts[(starts > 0) & (starts < count)]
-            boundary[inside] = edges[inside - 1] + edges[inside]
-            cumulative = np.concatenate([[0], np.cumsum(boundary)])
-            total = total + cumulative[samples + fine + 1] - cumulative[samples + 1]
-        rows = int(total.max(initial=0))
+        rows = layout.edge_rows
         if self.condensed.bounds_acceleration:
             rows += self.condensed.variable_count
         if self.condensed.terminal is TerminalCondition.CAPTURE_POINT:
-            rows += table.edge_count
+            rows += layout.table.edge_count
         return rows
 
     def cycle_data(self, state: QpState, reference: ZmpReference) -> CycleData:
         """The data of the cycle at ``state.sample`` (reference held past its end)."""
         k, last = state.sample, reference.sample_count - 1
+        row = k - reference.first_sample  # the reference may be a window of the walk
         layout = self._reference_layout(reference)
         table, starts, norm_sums = layout.table, layout.starts, layout.norm_sums
-        mpc_samples = np.minimum(k + self._mpc_offsets, last)
+        mpc_samples = np.minimum(row + self._mpc_offsets, last)
         steps, coefficients = self.sampler.steps_and_coefficients(k, starts)
         count = len(steps)
         layout.capacity = capacity = max(layout.capacity, count)
         margin = self.qp_params.zmp_margin
         phase_index = table.phase_index
         final = len(phase_index) - 1
-        phases = phase_index[np.minimum(k + steps, final)]
+        phases = phase_index[np.minimum(row + steps, final)]
         edges = table.normals.shape[1]
         all_steps = np.full(capacity, self.prediction.fine_count)
         all_steps[:count] = steps
@@ -278,7 +242,7 @@ class QpWalkingMpc:
             offsets[:count] = (table.offsets[phases] - margin) - shrink * norm_sums[phases]
         else:
             offsets[:count] = table.offsets[phases] - margin
-        end_phase = phase_index[min(k + self.prediction.fine_count, final)]
+        end_phase = phase_index[min(row + self.prediction.fine_count, final)]
         return CycleData(k, state.com_state, state.previous_jerk, reference.zmp[mpc_samples],
                          all_steps, normals, offsets, table.normals[end_phase],
                          table.offsets[end_phase] - margin, limit)
@@ -321,7 +285,13 @@ class QpWalkingMpc:
 
 
 def zmp_margin(trajectory: WalkTrajectory, reference: ZmpReference) -> np.ndarray:
-    """``(K,)`` signed distance [m] from the ZMP to its support polygon's boundary, positive inside."""
+    """``(K,)`` signed distance [m] from the ZMP to its support polygon's boundary, positive inside.
+
+    Raises:
+        ReferenceMismatch: Unless the trajectory was sampled on this reference (same samples,
+            same model).
+    """
+    check_trajectory_matches(trajectory, reference)
     margins = np.empty(trajectory.sample_count)
     for index, phase in enumerate(reference.schedule.phases):
         rows = np.flatnonzero(reference.phase_index[: trajectory.sample_count] == index)
@@ -345,7 +315,12 @@ def comparison_metrics(preview: WalkTrajectory, qp: WalkTrajectory,
     """The ``compare`` figures of two trajectories of the same reference.
 
     See :func:`compare_generators` for the keys.
+
+    Raises:
+        ReferenceMismatch: Unless both trajectories were sampled on ``reference``.
     """
+    check_trajectory_matches(preview, reference)
+    check_trajectory_matches(qp, reference)
     return {
         "preview": _metrics(preview, reference),
         "qp": _metrics(qp, reference),

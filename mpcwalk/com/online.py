@@ -13,17 +13,20 @@ both give a :class:`~mpcwalk.trajectory.WalkTrajectory` with per-cycle diagnosti
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
 
-from ..errors import CommandError, FootstepError
-from ..params import WalkingParameters
+from ..errors import CommandError, FootstepError, MpcwalkError
+from ..params import FeasibilityLimits, WalkingParameters
 from ..steps.footsteps import Footstep, FootstepPlan
-from ..steps.reference import ZmpReference, zmp_reference
+from ..steps.reference import ZmpReference
+from ..steps.rolling import RollingReference
 from ..trajectory import WalkTrajectory
+from .consistency import check_gains_match
+from .history import CycleRecord, History, RingHistory
 from .preview import PreviewController, PreviewState
 
 
@@ -79,6 +82,7 @@ class PreviewStreaming:
     def __init__(self, controller: PreviewController):
         self.controller = controller
         self.name = controller.name
+        self._checked: ZmpReference | None = None  # the last reference checked against the gains
 
     def describe(self) -> dict[str, Any]:
         """Settings recorded in the diagnostics."""
@@ -91,10 +95,17 @@ class PreviewStreaming:
         return self.controller.initial_state(com_xy)
 
     def cycle(self, state: PreviewState, reference: ZmpReference) -> CycleOutput:
-        """One preview step with the window ``p_ref(k) .. p_ref(k + N)`` of ``reference``."""
+        """One preview step with the window ``p_ref(k) .. p_ref(k + N)`` of ``reference``.
+
+        Raises:
+            ReferenceMismatch: If the reference's model is not the one of the gains.
+        """
         start = time.perf_counter()
-        rows = np.minimum(state.sample + np.arange(self.controller.preview_samples + 1),
-                          reference.sample_count - 1)
+        if reference is not self._checked:
+            check_gains_match(self.controller.gains, reference)
+            self._checked = reference
+        rows = np.minimum(state.sample - reference.first_sample
+                          + np.arange(self.controller.preview_samples + 1), reference.sample_count - 1)
         next_state, jerk = self.controller.step(state, reference.zmp[rows])
         elapsed = time.perf_counter() - start
         return CycleOutput(next_state, state.com_state[None].copy(), jerk[None], elapsed,
@@ -168,82 +179,129 @@ def run_generator(generator: StreamingGenerator, reference: ZmpReference,
 
 
 class OnlineWalker:
-    """Walks while a planner appends or replaces the footsteps that have not started yet.
+    """Walks for as long as a planner appends or replaces the footsteps that have not started.
 
-    After every change the reference is rebuilt from the new plan; the change is accepted only if
-    the reference of the samples already walked is unchanged (a step whose swing or ZMP shift has
-    begun cannot move, and steps cannot be added once the final ZMP shift has begun). The
-    generator then plans from its current state on the new reference.
+    Every change (:meth:`append`, :meth:`replace`, :meth:`replan`, :meth:`apply_command`) is
+    checked like ``stepseq`` (each new support in the frame of the one before it, from the
+    support under way, :func:`~mpcwalk.steps.footsteps.check_continuation`) and must leave the
+    samples already walked unchanged; otherwise it raises
+    :class:`~mpcwalk.errors.FootstepError` naming the step, and the walker keeps walking the
+    old plan. :meth:`check_change` runs the same checks without changing anything (for a
+    planner, or a velocity command, to try a change first).
+
+    Memory and cost do not grow with the walk: the reference is a window from the phase under
+    way to the end of the plan (:class:`~mpcwalk.steps.rolling.RollingReference`; a change
+    rebuilds only its tail), and the walker keeps the last ``history_seconds`` of samples in a
+    ring buffer (:class:`~mpcwalk.com.history.RingHistory`) unless told otherwise
+    (``history=FullHistory()`` keeps everything, for offline runs; ``on_cycle`` sees every
+    cycle's :class:`~mpcwalk.com.history.CycleRecord`).
+
+    Support indices are walk indices: support ``j`` is the ``j``-th support since the start;
+    ``plan.supports[0]`` is support :attr:`support_offset`.
 
     Args:
         generator: A streaming generator (:class:`~mpcwalk.com.mpc.QpWalkingMpc` or
             :class:`PreviewStreaming`).
-        plan: The footsteps known at the start.
+        plan: The footsteps known at the start (checked for feasibility).
         params: Walking parameters (the generator's own model must match them).
+        limits: Step limits every change is checked against (the defaults if None).
+        history_seconds: Length of the default ring history [s].
+        history: Where cycles are recorded (a :class:`~mpcwalk.com.history.RingHistory` of
+            ``history_seconds`` if None).
+        on_cycle: Called with every cycle's record, after it is recorded.
     """
 
     def __init__(self, generator: StreamingGenerator, plan: FootstepPlan,
-                 params: WalkingParameters | None = None):
+                 params: WalkingParameters | None = None, *, limits: FeasibilityLimits | None = None,
+                 history_seconds: float = 10.0, history: History | None = None,
+                 on_cycle: Callable[[CycleRecord], None] | None = None):
         self.generator = generator
-        self.params = params or WalkingParameters()
-        self.plan = plan
-        self.reference = zmp_reference(plan, self.params)
+        self.params = params = params or WalkingParameters()
+        self.rolling = RollingReference(plan, params, limits)
+        self.history = history if history is not None else RingHistory(
+            history_seconds, params.sampling_period, generator.cycle_samples)
+        self.on_cycle = on_cycle
         self.state = generator.initial_state(self.reference.zmp[0])
         if hasattr(generator, "reset"):
             generator.reset()
-        self._recorder = _Recorder(generator)
+        self._sample = 0
+        self.cycle_count = 0
+
+    @property
+    def reference(self) -> ZmpReference:
+        """The reference window the generator reads (from the phase under way to the end)."""
+        return self.rolling.reference
+
+    @property
+    def plan(self) -> FootstepPlan:
+        """The plan of the window: the feet at its start and the supports from there."""
+        return self.rolling.plan
+
+    @property
+    def support_offset(self) -> int:
+        """Walk index of ``plan.supports[0]``."""
+        return self.rolling.support_offset
+
+    @property
+    def limits(self) -> FeasibilityLimits:
+        """The step limits every change is checked against."""
+        return self.rolling.limits
 
     @property
     def sample(self) -> int:
         """Index of the next sample to compute."""
-        return self._recorder.sample
+        return self._sample
 
     @property
     def finished(self) -> bool:
-        """Whether the walk reached the end of the current reference."""
-        return self.sample >= self.reference.sample_count
+        """Whether the walk reached the end of the current plan."""
+        return self._sample >= self.rolling.end_sample
 
     def first_open_support(self) -> int:
-        """Index in ``plan.supports`` of the first support that can still be changed."""
-        phases = self.reference.schedule.phases
-        for index in range(1, len(self.plan.supports)):
-            if phases[2 * index].start_sample >= self.sample:  # its swing has not begun
-                return index
-        return len(self.plan.supports)
+        """Walk index of the first support that can still be changed."""
+        return self.rolling.first_open_support(self._sample)
 
-    def replan(self, plan: FootstepPlan) -> None:
-        """Switch to ``plan``, which must agree with the current one on the samples walked.
+    def check_change(self, steps: Sequence[Footstep], first_index: int | None = None) -> None:
+        """Raise :class:`FootstepError` unless :meth:`replace` would accept the change.
 
-        Raises:
-            FootstepError: If the change would alter the past.
+        Args:
+            steps: The new supports.
+            first_index: Walk index of the first support replaced (the first open one if None;
+                the support count appends).
         """
-        reference = zmp_reference(plan, self.params)
-        done = self.sample
-        if reference.sample_count < done or not all(
-            np.allclose(new[:done], old[:done], atol=1e-12)
-            for new, old in ((reference.zmp, self.reference.zmp),
-                             (reference.left_foot, self.reference.left_foot),
-                             (reference.right_foot, self.reference.right_foot))
-        ) or not np.array_equal(reference.support[:done], self.reference.support[:done]):
-            raise FootstepError(
-                self.first_open_support(),
-                f"at t = {done * self.params.sampling_period:.3f} s this change would alter "
-                "footsteps or ZMP shifts already under way; only supports from index "
-                f"{self.first_open_support()} on can change",
-            )
-        self.plan, self.reference = plan, reference
-
-    def append(self, steps: Sequence[Footstep]) -> None:
-        """Add support feet after the last one."""
-        plan = self.plan
-        self.replan(FootstepPlan(plan.left_start, plan.right_start, plan.supports + tuple(steps)))
+        first = self.first_open_support() if first_index is None else first_index
+        self.rolling.check(first, steps, self._sample)
 
     def replace(self, steps: Sequence[Footstep], first_index: int | None = None) -> None:
-        """Replace the supports from ``first_index`` (the first open one if None) by ``steps``."""
+        """Replace the supports from walk index ``first_index`` (the first open one if None).
+
+        Raises:
+            FootstepError: Naming the step, if a step is infeasible or the change would alter
+                the past; the plan is then unchanged.
+        """
         first = self.first_open_support() if first_index is None else first_index
-        plan = self.plan
-        supports = plan.supports[:first] + tuple(steps)
-        self.replan(FootstepPlan(plan.left_start, plan.right_start, supports))
+        self.rolling.change(first, steps, self._sample)
+
+    def append(self, steps: Sequence[Footstep]) -> None:
+        """Add supports after the last one (checked from it; see :meth:`replace`)."""
+        self.rolling.change(self.rolling.support_count, steps, self._sample)
+
+    def replan(self, plan: FootstepPlan) -> None:
+        """Switch to ``plan``, replacing the supports from the first that differs.
+
+        ``plan`` continues :attr:`plan`: its ``supports[0]`` is support :attr:`support_offset`.
+
+        Raises:
+            FootstepError: As :meth:`replace`.
+        """
+        current = self.plan.supports
+        new = plan.supports
+        same = next((i for i, (a, b) in enumerate(zip(current, new)) if a != b),
+                    min(len(current), len(new)))
+        if same == len(current) == len(new):
+            return
+        first = max(same, 1)
+        self.rolling.change(self.support_offset + first, new[first:], self._sample)
 
     def apply_command(self, command: Any) -> None:
         """Apply a text command (a line, or a value parsed by :mod:`mpcwalk.steps.commands`).
@@ -254,6 +312,7 @@ class OnlineWalker:
 
         Raises:
             CommandError: For a parameter command, or if :mod:`mpcwalk.steps.commands` is missing.
+            FootstepError: Naming the step (walk index), for an infeasible step.
         """
         try:
             from ..steps import commands
@@ -265,30 +324,62 @@ class OnlineWalker:
             return
         if isinstance(command, commands.SetParameter):
             raise CommandError(command.command, "walking parameters cannot change while walking")
-        session = commands.CommandSession(params=self.params, plan=self.plan)
-        self.replan(session.apply(command).plan)
+        session = commands.CommandSession(params=self.params, plan=self.plan, limits=self.limits)
+        try:
+            plan = session.apply(command).plan
+        except FootstepError as error:
+            index = None if error.step_index is None else error.step_index + self.support_offset
+            raise FootstepError(index, error.reason) from error
+        self.replan(plan)
 
     def advance(self, cycles: int = 1) -> None:
         """Run ``cycles`` control cycles (fewer if the walk ends)."""
+        rolling = self.rolling
         for _ in range(cycles):
             if self.finished:
                 return
-            output = self.generator.cycle(self.state, self.reference)
-            self._recorder.add(output, self.reference.sample_count)
+            reference = rolling.reference
+            output = self.generator.cycle(self.state, reference)
+            k = self._sample
+            keep = max(0, min(len(output.jerks), reference.end_sample - k))
+            row = k - reference.first_sample
+            rows = slice(row, row + keep)
+            phases = reference.schedule.phases
+            labels = np.array([phases[i].support_label for i in reference.phase_index[rows]])
+            record = CycleRecord(k, reference.time[rows], output.com_states[:keep],
+                                 output.jerks[:keep], reference.zmp[rows],
+                                 reference.left_foot[rows], reference.right_foot[rows], labels,
+                                 output)
+            self.history.record(record)
+            if self.on_cycle is not None:
+                self.on_cycle(record)
             self.state = output.state
+            self._sample = k + len(output.jerks)
+            self.cycle_count += 1
+            rolling.forget_before(self._sample)
 
     def advance_to(self, time_s: float) -> None:
         """Run cycles until the walk reaches time ``time_s`` [s] (or its end)."""
         target = int(np.ceil(time_s / self.params.sampling_period - 1e-9))
-        while self.sample < target and not self.finished:
+        while self._sample < target and not self.finished:
             self.advance()
 
     def run_to_end(self) -> WalkTrajectory:
-        """Run to the end of the current plan and return the whole trajectory."""
+        """Run to the end of the current plan and return the history's trajectory."""
         while not self.finished:
             self.advance()
         return self.trajectory()
 
     def trajectory(self) -> WalkTrajectory:
-        """The trajectory of the samples walked so far."""
-        return self._recorder.trajectory(self.reference)
+        """The samples the history holds (the last ``history_seconds`` by default).
+
+        Raises:
+            MpcwalkError: If the history keeps no samples.
+        """
+        build = getattr(self.history, "trajectory", None)
+        if build is None:
+            raise MpcwalkError(f"{type(self.history).__name__} keeps no samples; use RingHistory "
+                               "or FullHistory, or collect them with on_cycle")
+        describe = getattr(self.generator, "describe", None)
+        settings = {"samples_per_cycle": self.generator.cycle_samples, **(describe() if describe else {})}
+        return build(self.params, self.generator.name, settings)

@@ -17,6 +17,7 @@ from ..params import PreviewWeights, WalkingParameters
 from ..steps.footsteps import FootstepPlan, steps_as_triples, stepseq
 from ..steps.reference import ZmpReference
 from ..trajectory import WalkTrajectory
+from .consistency import check_trajectory_matches
 from .mpc import QpWalkingMpc
 from .preview import PreviewController, compute_gains
 from .qp.params import QpParameters
@@ -96,7 +97,12 @@ def generate(reference: ZmpReference, params: WalkingParameters, generator: str 
 
 
 def walk_summary(trajectory: WalkTrajectory, reference: ZmpReference) -> dict[str, Any]:
-    """What ``mpcwalk walk`` reports: tracking error and the ZMP's margin in its support polygon."""
+    """What ``mpcwalk walk`` reports: tracking error and the ZMP's margin in its support polygon.
+
+    Raises:
+        ReferenceMismatch: Unless the trajectory was sampled on ``reference``.
+    """
+    check_trajectory_matches(trajectory, reference)
     margins = np.array([signed_distance_inside(trajectory.zmp[k], reference.polygon(k))
                         for k in range(reference.sample_count)])
     return {

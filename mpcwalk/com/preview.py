@@ -47,6 +47,7 @@ from ..params import GRAVITY, PreviewWeights, samples_in
 from ..steps.reference import ZmpReference
 from ..trajectory import WalkTrajectory
 from .cart_table import CartTable
+from .consistency import check_gains_match
 
 
 @dataclass(frozen=True)
@@ -353,7 +354,13 @@ class PreviewController:
         return PreviewState(next_x, error_sum, state.sample + 1), jerk
 
     def run(self, reference: ZmpReference, initial: PreviewState | None = None) -> WalkTrajectory:
-        """The whole trajectory for a ZMP reference (held at its last value past the end)."""
+        """The whole trajectory for a ZMP reference (held at its last value past the end).
+
+        Raises:
+            ReferenceMismatch: If the reference was sampled with another period, CoM height or
+                gravity than the gains were computed for.
+        """
+        check_gains_match(self.gains, reference)
         count = reference.sample_count
         window = self.preview_samples
         padded = reference.padded_zmp(window)

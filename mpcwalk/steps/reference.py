@@ -47,6 +47,10 @@ class ZmpReference:
         phase_index: ``(K,)`` index into ``schedule.phases`` of every sample.
         left_foot: ``(K, 6)`` left sole pose ``x, y, z, roll, pitch, yaw`` [m, rad], world frame.
         right_foot: ``(K, 6)`` right sole pose, same layout.
+        first_sample: Index in the walk of the first row (0 for a whole walk; an online walker
+            keeps only a window of the walk, from the phase under way: its rows are the samples
+            ``first_sample .. first_sample + K - 1``, ``time`` holds their times in the walk,
+            and ``schedule.phases`` the window's phases, with their start samples in the walk).
     """
 
     schedule: SupportSchedule
@@ -55,6 +59,7 @@ class ZmpReference:
     phase_index: np.ndarray
     left_foot: np.ndarray
     right_foot: np.ndarray
+    first_sample: int = 0
 
     @property
     def params(self) -> WalkingParameters:
@@ -72,8 +77,13 @@ class ZmpReference:
         labels = np.array([phase.support_label for phase in self.schedule.phases])
         return labels[self.phase_index]
 
+    @property
+    def end_sample(self) -> int:
+        """Index in the walk one past the last row."""
+        return self.first_sample + len(self.time)
+
     def polygon(self, sample: int) -> np.ndarray:
-        """Support polygon ``(M, 2)`` of one sample [m], world frame."""
+        """Support polygon ``(M, 2)`` of row ``sample`` [m], world frame."""
         return self.schedule.phases[self.phase_index[sample]].polygon
 
     def padded_zmp(self, extra: int) -> np.ndarray:
@@ -99,7 +109,9 @@ def _swing(start: Footstep, end: Footstep, s: np.ndarray, params: WalkingParamet
     return poses
 
 
-def _phase_samples(phase: SupportPhase, params: WalkingParameters):
+def phase_samples(phase: SupportPhase,
+                  params: WalkingParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ZMP ``(n, 2)``, left and right foot poses ``(n, 6)`` of the ``n`` samples of one phase."""
     s = (np.arange(phase.sample_count) + 1.0) / phase.sample_count
     if phase.kind is PhaseKind.DOUBLE:
         zmp = phase.zmp_start + quintic(s)[:, None] * (phase.zmp_end - phase.zmp_start)
@@ -127,7 +139,7 @@ def zmp_reference(
         The sampled reference.
     """
     schedule = plan if isinstance(plan, SupportSchedule) else build_schedule(plan, params)
-    pieces = [_phase_samples(phase, schedule.params) for phase in schedule.phases]
+    pieces = [phase_samples(phase, schedule.params) for phase in schedule.phases]
     zmp = np.vstack([p[0] for p in pieces])
     left = np.vstack([p[1] for p in pieces])
     right = np.vstack([p[2] for p in pieces])

@@ -111,6 +111,64 @@ def double_support_polygon(left: Footstep, right: Footstep, params: WalkingParam
     return convex_hull(corners)
 
 
+def support_phase(kind: PhaseKind, start_sample: int, sample_count: int, left: Footstep,
+                  right: Footstep, zmp_start: np.ndarray, zmp_end: np.ndarray,
+                  params: WalkingParameters, support: Side | None = None,
+                  target: Footstep | None = None) -> SupportPhase:
+    """One phase, with its polygon: the support sole in single support, the hull of both otherwise."""
+    if support is None:
+        polygon = double_support_polygon(left, right, params)
+    else:
+        polygon = (left if support is Side.LEFT else right).sole(params.foot_length, params.foot_width)
+    return SupportPhase(kind, start_sample, sample_count, left, right, support, target,
+                        np.array(zmp_start, dtype=float), np.array(zmp_end, dtype=float), polygon)
+
+
+def continue_schedule(left: Footstep, right: Footstep, supports: tuple[Footstep, ...] | list[Footstep],
+                      start_sample: int, zmp_start: np.ndarray,
+                      params: WalkingParameters) -> list[SupportPhase]:
+    """The phases from the ZMP shift to ``supports[0]`` to the final hold.
+
+    For every support but the last: a ``DOUBLE`` shift of the ZMP onto it, then a ``SINGLE``
+    support on it while the other foot swings to the next support; then a ``DOUBLE`` shift to
+    the midpoint of the last two feet and the ``FINAL`` hold. :func:`build_schedule` is the
+    ``INITIAL`` phase followed by this; an online walker calls it alone to rebuild the tail of
+    a walk from the support a change starts at.
+
+    Args:
+        left: Left foot pose at ``start_sample``.
+        right: Right foot pose at ``start_sample``.
+        supports: The supports from the one the ZMP shifts to first.
+        start_sample: Index of the first sample of the first phase.
+        zmp_start: ``(2,)`` ZMP reference where the first shift begins [m].
+        params: Walking parameters.
+    """
+    ds = params.samples("double_support_time")
+    ss = params.samples("single_support_time")
+    feet = {Side.LEFT: left, Side.RIGHT: right}
+    phases: list[SupportPhase] = []
+    cursor = start_sample
+    previous_zmp = np.asarray(zmp_start, dtype=float)
+
+    def add(kind: PhaseKind, count: int, zmp_end: np.ndarray, support: Side | None = None,
+            target: Footstep | None = None) -> None:
+        nonlocal cursor, previous_zmp
+        phases.append(support_phase(kind, cursor, count, feet[Side.LEFT], feet[Side.RIGHT],
+                                    previous_zmp, zmp_end, params, support, target))
+        cursor += count
+        previous_zmp = phases[-1].zmp_end
+
+    for index in range(len(supports) - 1):
+        support, landing = supports[index], supports[index + 1]
+        add(PhaseKind.DOUBLE, ds, support.position)
+        add(PhaseKind.SINGLE, ss, support.position, support.side, landing)
+        feet[landing.side] = landing
+    middle = 0.5 * (feet[Side.LEFT].position + feet[Side.RIGHT].position)
+    add(PhaseKind.DOUBLE, ds, middle)
+    add(PhaseKind.FINAL, params.samples("final_phase_time"), middle)
+    return phases
+
+
 def build_schedule(plan: FootstepPlan, params: WalkingParameters | None = None) -> SupportSchedule:
     """Time the plan into support phases.
 
@@ -122,34 +180,10 @@ def build_schedule(plan: FootstepPlan, params: WalkingParameters | None = None) 
         The schedule.
     """
     params = params or WalkingParameters()
-    ds = params.samples("double_support_time")
-    ss = params.samples("single_support_time")
-    feet = {Side.LEFT: plan.left_start, Side.RIGHT: plan.right_start}
-    phases: list[SupportPhase] = []
-    cursor = 0
-
-    def add(kind: PhaseKind, count: int, zmp_end: np.ndarray, support: Side | None = None,
-            target: Footstep | None = None) -> None:
-        nonlocal cursor
-        zmp_start = phases[-1].zmp_end if phases else zmp_end
-        if support is None:
-            polygon = double_support_polygon(feet[Side.LEFT], feet[Side.RIGHT], params)
-        else:
-            polygon = feet[support].sole(params.foot_length, params.foot_width)
-        phases.append(
-            SupportPhase(kind, cursor, count, feet[Side.LEFT], feet[Side.RIGHT], support, target,
-                         np.array(zmp_start, dtype=float), np.array(zmp_end, dtype=float), polygon)
-        )
-        cursor += count
-
-    add(PhaseKind.INITIAL, params.samples("initial_phase_time"), plan.initial_com_xy)
-    supports = plan.supports
-    for index in range(len(supports) - 1):
-        support, landing = supports[index], supports[index + 1]
-        add(PhaseKind.DOUBLE, ds, support.position)
-        add(PhaseKind.SINGLE, ss, support.position, support.side, landing)
-        feet[landing.side] = landing
-    middle = 0.5 * (feet[Side.LEFT].position + feet[Side.RIGHT].position)
-    add(PhaseKind.DOUBLE, ds, middle)
-    add(PhaseKind.FINAL, params.samples("final_phase_time"), middle)
-    return SupportSchedule(plan, params, tuple(phases))
+    initial_count = params.samples("initial_phase_time")
+    com = plan.initial_com_xy
+    initial = support_phase(PhaseKind.INITIAL, 0, initial_count, plan.left_start, plan.right_start,
+                            com, com, params)
+    phases = continue_schedule(plan.left_start, plan.right_start, plan.supports, initial_count, com,
+                               params)
+    return SupportSchedule(plan, params, (initial, *phases))

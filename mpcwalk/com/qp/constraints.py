@@ -31,6 +31,31 @@ from .problem import CycleData, Prediction
 MAX_EDGES = 8
 
 
+def phase_halfplanes(polygon: np.ndarray, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Unit outward normals ``(e, 2)`` and offsets ``(e,)`` [m] of one phase's polygon.
+
+    Args:
+        polygon: ``(e, 2)`` counter-clockwise vertices [m].
+        index: The phase's index, for the error.
+
+    Raises:
+        NoSolutionFound: With status ``DEGENERATE_POLYGON`` if the polygon has coincident
+            vertices or no area.
+    """
+    polygon = np.asarray(polygon, dtype=float)
+    try:
+        normals, offsets = halfplanes(polygon)
+    except ValueError as error:
+        raise NoSolutionFound("DEGENERATE_POLYGON", None, polygon, f"phase {index}: {error}") from error
+    area = 0.5 * np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1)
+                        - np.roll(polygon[:, 0], -1) * polygon[:, 1])
+    if len(polygon) < 3 or area <= 1e-12:
+        raise NoSolutionFound("DEGENERATE_POLYGON", None, polygon,
+                              f"phase {index}: support polygon has no area or is not "
+                              f"counter-clockwise (area {area:.3g} m^2)")
+    return normals, offsets
+
+
 @dataclass(frozen=True)
 class PolygonTable:
     """Half-planes of the support polygon of every sample of a reference.
@@ -63,31 +88,31 @@ class PolygonTable:
                 vertices, no area, or more than ``edge_count`` edges.
         """
         phases = reference.schedule.phases
-        planes = []
-        for index, phase in enumerate(phases):
-            polygon = np.asarray(phase.polygon, dtype=float)
-            try:
-                normals, offsets = halfplanes(polygon)
-            except ValueError as error:
-                raise NoSolutionFound("DEGENERATE_POLYGON", None, polygon,
-                                      f"phase {index}: {error}") from error
-            area = 0.5 * np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1)
-                                - np.roll(polygon[:, 0], -1) * polygon[:, 1])
-            if len(polygon) < 3 or area <= 1e-12:
-                raise NoSolutionFound("DEGENERATE_POLYGON", None, polygon,
-                                      f"phase {index}: support polygon has no area or is not "
-                                      f"counter-clockwise (area {area:.3g} m^2)")
-            planes.append((normals, offsets))
+        planes = [phase_halfplanes(phase.polygon, index) for index, phase in enumerate(phases)]
+        return cls.from_planes(planes, reference.phase_index, edge_count,
+                               [phase.polygon for phase in phases])
+
+    @classmethod
+    def from_planes(cls, planes: list[tuple[np.ndarray, np.ndarray]], phase_index: np.ndarray,
+                    edge_count: int | None = None,
+                    polygons: list[np.ndarray] | None = None) -> PolygonTable:
+        """The table of per-phase half-planes ``(normals (e, 2), offsets (e,))``, padded to ``E``.
+
+        Raises:
+            NoSolutionFound: With status ``DEGENERATE_POLYGON`` if a polygon has more than
+                ``edge_count`` edges.
+        """
         count = edge_count or max(len(o) for _, o in planes)
         all_normals = np.zeros((len(planes), count, 2))
         all_offsets = np.full((len(planes), count), np.inf)
         for index, (normals, offsets) in enumerate(planes):
             if len(offsets) > count:
-                raise NoSolutionFound("DEGENERATE_POLYGON", None, phases[index].polygon,
+                polygon = None if polygons is None else polygons[index]
+                raise NoSolutionFound("DEGENERATE_POLYGON", None, polygon,
                                       f"phase {index}: {len(offsets)} edges > {count}")
             all_normals[index, : len(offsets)] = normals
             all_offsets[index, : len(offsets)] = offsets
-        return cls(all_normals, all_offsets, np.asarray(reference.phase_index))
+        return cls(all_normals, all_offsets, np.asarray(phase_index))
 
     def at(self, samples: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
         """Normals ``(S, E, 2)`` and offsets ``(S, E)`` shrunk by ``margin`` [m] at ``samples``.

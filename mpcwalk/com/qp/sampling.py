@@ -64,6 +64,10 @@ class KeySampler:
         """Whether the CoM acceleration is bounded (key samples with ``m > 1``)."""
         return self.strategy is ConstraintSampling.KEY_SAMPLES and self.m > 1
 
+    def fixed_steps(self) -> np.ndarray:
+        """Fine steps constrained in every cycle with key samples: MPC samples and inner points."""
+        return self._grid
+
     def capacity(self, phase_starts: np.ndarray) -> int:
         """Largest number of constrained samples in one cycle for phases starting at ``phase_starts``."""
         if self.strategy is ConstraintSampling.EVERY_SAMPLE:
