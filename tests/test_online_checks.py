@@ -10,11 +10,13 @@ from mpcwalk.com.mpc import QpParameters, QpWalkingMpc, zmp_margin
 from mpcwalk.com.online import OnlineWalker, PreviewStreaming, run_generator
 from mpcwalk.com.preview import PreviewController, compute_gains
 from mpcwalk.errors import FootstepError, ReferenceMismatch
-from mpcwalk.params import WalkingParameters
-from mpcwalk.steps.footsteps import Side, check_continuation, stepseq
+from mpcwalk.params import FeasibilityLimits, WalkingParameters
+from mpcwalk.steps.footsteps import Side, stepseq
 from mpcwalk.steps.reference import zmp_reference
+from mpcwalk.steps.rolling import check_continuation
 
 PARAMS = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)
+LIMITS = FeasibilityLimits()
 ISSUE_PLAN = stepseq([(0, .095, 0), (.2, -.19, 0), (.2, .19, 0), (0, -.19, 0)], PARAMS)
 
 
@@ -84,13 +86,13 @@ def test_check_continuation_names_the_walk_index_and_checks_sides():
     plan = ISSUE_PLAN
     last = plan.supports[-1]
     good = last.relative(0.2, 0.19 * last.side.other.sign, 0.0, last.side.other)
-    check_continuation(last, [good], 7, PARAMS)
+    check_continuation(last, [good], 7, PARAMS, LIMITS)
     with pytest.raises(FootstepError, match="alternate") as caught:
-        check_continuation(last, [good, good], 7, PARAMS)
+        check_continuation(last, [good, good], 7, PARAMS, LIMITS)
     assert caught.value.step_index == 8
     same_side = last.relative(0.2, 0.19, 0.0, last.side)
     with pytest.raises(FootstepError) as caught:
-        check_continuation(last, [same_side], 3, PARAMS)
+        check_continuation(last, [same_side], 3, PARAMS, LIMITS)
     assert caught.value.step_index == 3
     assert Side.LEFT.other is Side.RIGHT
 

@@ -289,27 +289,6 @@ def check_feasibility(
             raise FootstepError(index, problem)
 
 
-def check_continuation(previous: Footstep, steps: Sequence[Footstep], first_index: int,
-                       params: WalkingParameters = DEFAULT_PARAMETERS,
-                       limits: FeasibilityLimits = DEFAULT_LIMITS) -> None:
-    """:func:`check_feasibility` for a change while walking: ``steps`` continue from ``previous``.
-
-    ``steps[0]`` follows ``previous`` (the support under way, or the last one kept) and
-    ``steps[i]`` is support ``first_index + i`` of the walk; the cost is ``len(steps)`` checks.
-
-    Raises:
-        FootstepError: For the first infeasible or wrongly sided step, with its walk index.
-    """
-    for index, step in enumerate(steps, start=first_index):
-        if not isinstance(step, Footstep) or step.side is previous.side:
-            raise FootstepError(index, f"{step!r} after the {previous.side.value} support: supports "
-                                "are Footsteps and their sides must alternate")
-        problem = _step_problem(step, previous, params, limits) if limits.enabled else None
-        if problem is not None:
-            raise FootstepError(index, problem)
-        previous = step
-
-
 def absolute_plan(
     left_start: Footstep,
     right_start: Footstep,

@@ -9,7 +9,7 @@ keeps the phases and samples from the phase under way to the end of the plan, an
   (:func:`~mpcwalk.steps.schedule.continue_schedule`); their samples are the only ones sampled
   again (:attr:`RollingReference.rebuilt_samples`), so the cost of a change depends on the
   steps changed and the final phases, never on the length of the walk;
-- checks every change like ``stepseq`` does (:func:`~mpcwalk.steps.footsteps.check_continuation`,
+- checks every change like ``stepseq`` does (:func:`check_continuation`,
   each new support in the frame of the one before it, from the support under way), and
   refuses a change that would alter a sample already walked;
 - drops the phases that are over (:meth:`RollingReference.forget_before`).
@@ -29,9 +29,44 @@ import numpy as np
 
 from ..errors import FootstepError
 from ..params import FeasibilityLimits, WalkingParameters
-from .footsteps import Footstep, FootstepPlan, check_continuation, check_feasibility
+from .footsteps import Footstep, FootstepPlan, Side, check_feasibility
 from .reference import ZmpReference, phase_samples, zmp_reference
 from .schedule import SupportPhase, SupportSchedule, continue_schedule
+
+
+def check_continuation(previous: Footstep, steps: Sequence[Footstep], first_index: int,
+                       params: WalkingParameters, limits: FeasibilityLimits) -> None:
+    """:func:`~mpcwalk.steps.footsteps.check_feasibility` for a change made while walking.
+
+    ``steps[0]`` follows ``previous`` (the support under way, or the last one kept) and
+    ``steps[i]`` is support ``first_index + i`` of the walk. The steps are checked as the
+    landings of a plan that starts on ``previous`` (the other standing foot is put where it
+    cannot fail the standing check), so the rules, and the frame each step is expressed in,
+    are exactly ``stepseq``'s; the cost is ``len(steps)`` checks, whatever the walk's length.
+
+    Args:
+        previous: The support the first new step is made from.
+        steps: The new supports, in order.
+        first_index: Walk index of ``steps[0]``.
+        params: Walking parameters (the sole size).
+        limits: Step limits.
+
+    Raises:
+        FootstepError: For the first ill-formed or infeasible step, with its walk index.
+    """
+    for index, step in enumerate(steps, start=first_index):
+        if not isinstance(step, Footstep):
+            raise FootstepError(index, f"a support is a Footstep, not {step!r}")
+    # A partner foot on the far side of ``previous``: no crossing, no overlap.
+    side = previous.side
+    apart = limits.min_width + params.foot_length + params.foot_width
+    partner = previous.relative(0.0, -side.sign * apart, 0.0, side.other)
+    left, right = (previous, partner) if side is Side.LEFT else (partner, previous)
+    try:
+        check_feasibility(FootstepPlan(left, right, (previous, *steps)), params, limits)
+    except FootstepError as error:
+        index = None if error.step_index is None else error.step_index - 1 + first_index
+        raise FootstepError(index, error.reason) from None
 
 
 class RollingReference:
