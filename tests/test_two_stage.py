@@ -12,8 +12,10 @@ import pinocchio as pin  # noqa: E402
 import placo  # noqa: E402,F401
 import pytest
 
+from mpcwalk.body.fitted_walk import robot_feasibility_limits, robot_walking_parameters  # noqa: E402
 from mpcwalk.body.leg_ik import whole_legs_ik  # noqa: E402
 from mpcwalk.body.multibody import finite_difference_motion  # noqa: E402
+from mpcwalk.body.reach import check_leg_kinematics  # noqa: E402
 from mpcwalk.body.robots import robot_description  # noqa: E402
 from mpcwalk.body.two_stage import (  # noqa: E402
     com_correction,
@@ -22,6 +24,7 @@ from mpcwalk.body.two_stage import (  # noqa: E402
 )
 from mpcwalk.body.wholebody import WholeBodyGenerator, WholeBodyParameters  # noqa: E402
 from mpcwalk.com.cart_table import CartTable  # noqa: E402
+from mpcwalk.com.pipeline import plan_from_steps, straight_steps  # noqa: E402
 from mpcwalk.com.preview import PreviewController, compute_gains  # noqa: E402
 from mpcwalk.params import WalkingParameters  # noqa: E402
 from mpcwalk.steps.reference import zmp_reference  # noqa: E402
@@ -150,23 +153,22 @@ def test_seed_walk_acceptance_on_hrp2like():
     assert worst < 1e-4
 
 
-@pytest.mark.parametrize("name, step_height", [("talos", 0.12), ("g1", 0.12), ("g1", 0.08)])
-def test_same_walk_runs_on(name, step_height):
-    """The seed's walk at the robot's CoM height. G1 (1.3 m) with HRP-2's 0.12 m step height
-    reaches its ankle pitch limit (-0.87 rad) in the closing step: the feet and CoM are still
-    tracked, but the motion jerks there, so its two-stage correction is checked at 0.08 m only."""
+@pytest.mark.parametrize("name", ["talos", "g1"])
+def test_seed_straight_walk_fitted_to_the_robot(name):
+    """The seed's straight walk with the robot's own feet spacing, sole, CoM height and step
+    height (robot.toml): the second stage brings the multibody ZMP error to 1 cm or less on both
+    axes. (G1 with HRP-2's 0.12 m step height is refused before the IK: test_fitted_walk.py.)"""
     description = robot_description(name)
     generator = WholeBodyGenerator(description)
-    params = WalkingParameters(com_height=generator.standing_com_height(),
-                               step_height=step_height)
-    trajectory = seed_walk(params)
-    if (name, step_height) == ("g1", 0.12):
-        joints = generator.solve(trajectory)
-    else:
-        result = two_stage_correction(generator, trajectory)
-        joints = result.second.joints
-        before, after = result.zmp_error_max(1), result.zmp_error_max(2)
-        assert np.all(after < 0.7 * before) and np.all(after < 0.03)
+    params = robot_walking_parameters(description, PARAMS, model=generator.model)
+    plan = plan_from_steps(straight_steps(7, 0.2, params.feet_spacing), params,
+                           robot_feasibility_limits(description))
+    trajectory = PreviewController(compute_gains(params.com_height)).run(zmp_reference(plan, params))
+    check_leg_kinematics(description, generator.model, trajectory)
+    result = two_stage_correction(generator, trajectory)
+    joints = result.second.joints
+    before, after = result.zmp_error_max(1), result.zmp_error_max(2)
+    assert np.all(after < 0.5 * before) and np.all(after <= 0.01), (before, after)
     model = generator.model
     foot, orientation, com = tracking(model, description, joints.q, trajectory,
                                       joints.com_target)  # the feet are the walk's in both stages

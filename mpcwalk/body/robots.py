@@ -34,6 +34,8 @@ repository's ``robots/`` folder there), then in the repository's ``robots/`` fol
     knee_offset, thigh_length, shank_length
     [half_sitting]
     joint_name = angle                # joints not listed are at 0
+    [walk]                            # optional: step height, step limits, arm swing
+                                      # (mpcwalk.body.walk_table)
 
 pinocchio is imported only by the functions that need it, and its absence raises
 :class:`~mpcwalk.errors.MissingDependency` naming the ``wholebody`` extra.
@@ -55,6 +57,7 @@ from .. import optional as _optional
 from ..errors import FrameNotFound, MissingDependency, ParameterError, RobotNotFound
 from ..steps.footsteps import Side
 from .leg_geometry import LegGeometry
+from .walk_table import RobotWalkSettings, read_walk_table
 
 #: Environment variable listing extra folders that hold robot folders.
 ROBOTS_PATH_ENV = "MPCWALK_ROBOTS_PATH"
@@ -70,8 +73,6 @@ ROOT_JOINT = "root_joint"
 
 #: Frame names placo's ``HumanoidRobot`` requires (see :func:`placo_urdf`).
 PLACO_FRAMES = ("left_foot", "right_foot", "trunk")
-
-
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,7 @@ class RobotDescription:
         half_sitting: Joint name -> angle [rad] of the half-sitting posture (others at 0).
         left_leg_geometry: Left leg dimensions for the closed-form IK, or None.
         summary: Free-text description.
+        walk: The ``[walk]`` table: step height, step limits, arm swing.
     """
 
     name: str
@@ -121,6 +123,7 @@ class RobotDescription:
     half_sitting: dict[str, float] = field(default_factory=dict)
     left_leg_geometry: LegGeometry | None = None
     summary: str = ""
+    walk: RobotWalkSettings = field(default_factory=RobotWalkSettings)
 
     @property
     def frames(self) -> dict[str, str]:
@@ -250,6 +253,7 @@ def _parse(name: str, folder: Path) -> RobotDescription:
             half_sitting={str(k): float(v) for k, v in data.get("half_sitting", {}).items()},
             left_leg_geometry=left_leg_geometry,
             summary=data.get("description", ""),
+            walk=read_walk_table(name, data.get("walk")),
         )
     except KeyError as error:
         raise ParameterError(f"robots/{name}/robot.toml", f"missing key {error.args[0]!r}",

@@ -6,10 +6,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..com.pipeline import DEFAULT_STEPS, automatic_qp_parameters, make_generator, plan_from_steps
+from ..com.pipeline import (
+    DEFAULT_STEPS,
+    automatic_qp_parameters,
+    default_steps,
+    make_generator,
+    plan_from_steps,
+)
 from ..com.qp.params import QpParameters
 from ..errors import MpcwalkError
-from ..params import GRAVITY, PreviewWeights, WalkingParameters
+from ..params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
 from ..steps.commands import run_script
 from ..steps.footsteps import FootstepPlan
 from ..steps.reference import ZmpReference
@@ -19,8 +25,8 @@ from ..trajectory import WalkTrajectory
 def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     """The footstep, walking-parameter and QP flags of ``walk``, ``compare`` (and ``sim``)."""
     walk = parser.add_argument_group("walk")
-    walk.add_argument("--steps", default=DEFAULT_STEPS,
-                      help='stepseq triples "dx dy dtheta_deg ..." [m m deg] (default: %(default)s)')
+    walk.add_argument("--steps", help='stepseq triples "dx dy dtheta_deg ..." [m m deg] (default: '
+                      f'"{DEFAULT_STEPS}", its dy scaled to the --robot feet spacing)')
     walk.add_argument("--commands", type=Path, help="a script of the seed's text commands (:stepseq ...)")
     walk.add_argument("--single-support", type=float, help="single support time [s] (0.78)")
     walk.add_argument("--double-support", type=float, help="double support time [s] (0.02)")
@@ -51,16 +57,21 @@ def walking_parameters(args: argparse.Namespace) -> WalkingParameters:
     return WalkingParameters(**{k: v for k, v in overrides.items() if v is not None})
 
 
-def footstep_plan(args: argparse.Namespace,
-                  params: WalkingParameters) -> tuple[FootstepPlan, WalkingParameters]:
-    """The footstep plan and walking parameters from ``--steps`` or ``--commands``."""
+def footstep_plan(args: argparse.Namespace, params: WalkingParameters,
+                  limits: FeasibilityLimits | None = None) -> tuple[FootstepPlan, WalkingParameters]:
+    """The footstep plan and walking parameters from ``--steps`` or ``--commands``.
+
+    Without either, the default plan with ``params.feet_spacing`` (:func:`default_steps`).
+    """
+    limits = limits or FeasibilityLimits()
     if args.commands is not None:
-        session = run_script(args.commands.read_text(), params=params)
+        session = run_script(args.commands.read_text(), params=params, limits=limits)
         plans = session.finished_plans or ((session.plan,) if session.plan is not None else ())
         if not plans:
             raise MpcwalkError(f"{args.commands}: the script defines no footsteps")
         return plans[-1], session.params
-    return plan_from_steps(args.steps, params), params
+    steps = args.steps if args.steps is not None else default_steps(params.feet_spacing)
+    return plan_from_steps(steps, params, limits), params
 
 
 def qp_parameters(args: argparse.Namespace, params: WalkingParameters) -> QpParameters:

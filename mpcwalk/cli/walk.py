@@ -10,7 +10,7 @@ from pathlib import Path
 from ..com.pipeline import GENERATORS, walk_summary
 from ..steps.reference import zmp_reference
 from .common import add_walk_arguments, footstep_plan, generate, walking_parameters
-from .wholebody import add_wholebody_arguments, run_wholebody
+from .wholebody import add_wholebody_arguments, fit_to_robot, run_wholebody
 
 
 def add_parser(commands) -> None:
@@ -28,7 +28,10 @@ def add_parser(commands) -> None:
 def command_walk(args: argparse.Namespace) -> int:
     """``mpcwalk walk``."""
     params = walking_parameters(args)
-    plan, params = footstep_plan(args, params)
+    limits = None
+    if args.whole_body or args.robot is not None:  # a walk fitted to the robot
+        _, params, limits = fit_to_robot(args, params)
+    plan, params = footstep_plan(args, params, limits)
     if args.whole_body:
         return run_wholebody(args, plan, params,
                              lambda reference, p: generate(reference, p, args.generator, args))

@@ -7,7 +7,11 @@ the whole-body stage on a footstep plan. Outputs:
   zmp_multibody, zmp_multibody_first_stage, angular_momentum, left_foot, right_foot`` (foot poses
   ``x, y, z, roll, pitch, yaw`` [m, rad]; ``zmp_cart_table`` is the first stage's, the target of
   the multibody ZMP; ``com`` is the CoM given to the last IK);
-- ``--summary-json [FILE]``: the figures of :func:`wholebody_summary` (stdout without FILE);
+- ``--summary-json [FILE]``: the walk's figures (stdout without FILE): tracking errors, the
+  multibody ZMP error before and after the second stage, peak ``|L_z|`` with and without the arm
+  swing, the fastest joint as a fraction of its URDF velocity limit (a warning on standard error
+  when a joint exceeds its limit: the walk is kept and reported, ``within_limits`` false), the
+  leg-kinematics margin, and the walking parameters fitted to the robot;
 - ``--plot FILE``: the reference, cart-table and multibody ZMPs against time (seed Fig. 2.9);
 - ``--html FILE``: a meshcat animation (:mod:`mpcwalk.body.meshcat_export`, no server).
 """
@@ -25,9 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from ..body.arm_swing import DEFAULT_ARM_SWING_GAIN, WalkMode
+from ..body.arm_swing import WalkMode
 from ..errors import MpcwalkError
-from ..params import WalkingParameters
+from ..params import FeasibilityLimits, WalkingParameters
 from ..steps.reference import ZmpReference, zmp_reference
 from ..trajectory import WalkTrajectory
 
@@ -35,17 +39,30 @@ from ..trajectory import WalkTrajectory
 TrajectoryGenerator = Callable[[ZmpReference, WalkingParameters], WalkTrajectory]
 
 
+#: ``--arm-swing`` without a value: the robot's own gain and hand weight (its ``[walk]`` table).
+ROBOT_GAIN = "robot"
+
+#: ``--robot`` when ``--whole-body`` is given without it.
+DEFAULT_ROBOT = "hrp2like"
+
+
+def _gain(text: str) -> float | str:
+    return ROBOT_GAIN if text == ROBOT_GAIN else float(text)
+
+
 def add_wholebody_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the whole-body flags to the ``mpcwalk walk`` parser (``--out``/``--plot`` are reused)."""
     group = parser.add_argument_group("whole body")
-    group.add_argument("--robot", default="hrp2like", help="robot of robots/ (%(default)s)")
+    group.add_argument("--robot", help="robot of robots/ (hrp2like with --whole-body): the feet "
+                       "spacing, sole, CoM height, step height and step limits become the "
+                       "robot's unless given")
     group.add_argument("--whole-body", action="store_true",
                        help="joint trajectory by placo IK, multibody ZMP by pinocchio")
     group.add_argument("--two-stage", action="store_true",
                        help="second preview stage correcting the multibody ZMP (seed 2.3.4)")
-    group.add_argument("--arm-swing", type=float, nargs="?", const=DEFAULT_ARM_SWING_GAIN,
-                       metavar="GAIN", help="arm swing heuristic, hand/foot gain "
-                       f"(default gain {DEFAULT_ARM_SWING_GAIN})")
+    group.add_argument("--arm-swing", type=_gain, nargs="?", const=ROBOT_GAIN,
+                       metavar="GAIN", help="arm swing heuristic, hand/foot gain (default: the "
+                       "robot's [walk] arm_swing_gain)")
     group.add_argument("--momentum-weight", type=float, help="angular momentum task weight")
     group.add_argument("--momentum-selection", help="controlled momentum components, e.g. "
                        "Px,Py,Pz,Lz (default all six)")
@@ -59,11 +76,35 @@ def add_wholebody_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--progress", action="store_true", help="progress bars on stderr")
 
 
-def wholebody_parameters(args: argparse.Namespace):
-    """:class:`~mpcwalk.body.wholebody.WholeBodyParameters` from the flags."""
+def fit_to_robot(args: argparse.Namespace, params: WalkingParameters
+                 ) -> tuple[Any, WalkingParameters, FeasibilityLimits]:
+    """The robot of ``--robot`` and the walk fitted to it (:mod:`mpcwalk.body.fitted_walk`).
+
+    The flags given (``--com-height``, ``--step-height``) keep their values.
+
+    Returns:
+        ``(description, params, limits)``.
+    """
+    from ..body.fitted_walk import robot_feasibility_limits, robot_walking_parameters  # noqa: PLC0415
+    from ..body.robots import robot_description  # noqa: PLC0415
+
+    description = robot_description(getattr(args, "robot", None) or DEFAULT_ROBOT)
+    given = [name for name in ("com_height", "step_height") if getattr(args, name, None) is not None]
+    return (description, robot_walking_parameters(description, params, given),
+            robot_feasibility_limits(description))
+
+
+def wholebody_parameters(args: argparse.Namespace, description: Any = None):
+    """:class:`~mpcwalk.body.wholebody.WholeBodyParameters` from the flags.
+
+    ``--arm-swing`` without a gain takes the robot's ``[walk]`` gain and hand weight (those of
+    ``description``; the defaults of :class:`~mpcwalk.body.walk_table.RobotWalkSettings` if None).
+    """
+    from ..body.walk_table import RobotWalkSettings  # noqa: PLC0415
     from ..body.wholebody_params import MOMENTUM_COMPONENTS, WholeBodyParameters  # noqa: PLC0415
 
-    values: dict[str, Any] = {}
+    walk = description.walk if description is not None else RobotWalkSettings()
+    values: dict[str, Any] = {"arm_swing_weight": walk.arm_swing_weight}
     if getattr(args, "momentum_weight", None) is not None:
         values["momentum_weight"] = args.momentum_weight
     if getattr(args, "momentum_selection", None):
@@ -74,7 +115,8 @@ def wholebody_parameters(args: argparse.Namespace):
                                f"use {','.join(MOMENTUM_COMPONENTS)}")
         values["momentum_selection"] = tuple(c in chosen for c in MOMENTUM_COMPONENTS)
     if getattr(args, "arm_swing", None) is not None:
-        values["arm_swing_gain"] = args.arm_swing
+        values["arm_swing_gain"] = walk.arm_swing_gain if args.arm_swing == ROBOT_GAIN \
+            else args.arm_swing
     if getattr(args, "hip_height_offsets", None):
         try:
             offsets = tuple(float(v) for v in args.hip_height_offsets.split())
@@ -141,10 +183,12 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
                   trajectory_generator: TrajectoryGenerator) -> int:
     """Whole-body stage of ``mpcwalk walk``.
 
-    Unless ``--com-height`` was given, the walk's CoM height becomes the robot's half-sitting CoM
-    height. The walk is generated by ``trajectory_generator(reference, params)``, then IK,
+    ``params`` are normally fitted to the robot already (:func:`fit_to_robot`); unless
+    ``--com-height`` was given, the walk's CoM height becomes the robot's half-sitting CoM height
+    in any case. The walk is generated by ``trajectory_generator(reference, params)`` and checked
+    against the legs (:func:`mpcwalk.body.reach.check_leg_kinematics`, before any IK), then IK,
     multibody ZMP, the optional second stage; the arm-swing comparison runs the final stage's IK
-    with and without the heuristic.
+    with and without the heuristic (the robot's gain and hand weight when it is off).
 
     Args:
         args: Parsed flags (those of :func:`add_wholebody_arguments`, plus ``out``, ``plot``,
@@ -155,7 +199,12 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
 
     Returns:
         The exit status (0).
+
+    Raises:
+        LegReachError: If a leg cannot make the walk (before the IK runs).
     """
+    from ..body.joint_speed import joint_speed_report  # noqa: PLC0415
+    from ..body.reach import check_leg_kinematics  # noqa: PLC0415
     from ..body.robots import robot_description  # noqa: PLC0415
     from ..body.two_stage import run_stage, two_stage_correction  # noqa: PLC0415
     from ..body.wholebody import WholeBodyGenerator  # noqa: PLC0415
@@ -164,18 +213,19 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
     out = Path(args.out) if getattr(args, "out", None) else None
     if out is not None and out.suffix != ".npz":
         raise MpcwalkError(f"--whole-body writes .npz files, not {out.suffix!r}")
-    description = robot_description(args.robot)
-    wb_params = wholebody_parameters(args)
+    description = robot_description(getattr(args, "robot", None) or DEFAULT_ROBOT)
+    wb_params = wholebody_parameters(args, description)
     progress = bool(getattr(args, "progress", False))
     generator = WholeBodyGenerator(description, wb_params)
     if getattr(args, "com_height", None) is None:
         params = replace(params, com_height=generator.standing_com_height())
     trajectory = trajectory_generator(zmp_reference(plan, params), params)
+    leg_margin = check_leg_kinematics(description, generator.model, trajectory)
     first = run_stage(generator, trajectory, progress)
     result = two_stage_correction(generator, trajectory, progress=progress, first=first) \
         if args.two_stage else None
     final = result.second if result is not None else first
-    other_gain = 0.0 if wb_params.arm_swing_gain != 0.0 else DEFAULT_ARM_SWING_GAIN
+    other_gain = 0.0 if wb_params.arm_swing_gain != 0.0 else description.walk.arm_swing_gain
     other = run_stage(WholeBodyGenerator(description, replace(wb_params,
                                                               arm_swing_gain=other_gain)),
                       final.trajectory, progress)
@@ -183,7 +233,10 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
     elapsed = time.perf_counter() - started
 
     summary: dict[str, Any] = {"robot": description.name, "samples": final.joints.sample_count,
-                               "com_height": params.com_height, "two_stage": bool(args.two_stage)}
+                               "com_height": params.com_height, "two_stage": bool(args.two_stage),
+                               "walk_parameters": {name: getattr(params, name) for name in (
+                                   "feet_spacing", "foot_length", "foot_width", "com_height",
+                                   "step_height")}}
     summary.update(tracking_errors(generator.model, description, final.joints.q,
                                    final.trajectory, final.joints.com_target))
     before = np.abs(first.analysis.zmp - trajectory.zmp).max(axis=0)
@@ -194,7 +247,11 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
     summary["angular_momentum_z_peak"] = {
         "without_arm_swing": without_swing.analysis.angular_momentum_z_peak,
         "with_arm_swing": with_swing.analysis.angular_momentum_z_peak,
-        "arm_swing_gain": wb_params.arm_swing_gain or DEFAULT_ARM_SWING_GAIN}
+        "arm_swing_gain": wb_params.arm_swing_gain or other_gain,
+        "lowered": with_swing.analysis.angular_momentum_z_peak
+        < without_swing.analysis.angular_momentum_z_peak}
+    summary["joint_speed"] = joint_speed_report(generator.model, final.joints)
+    summary["leg_joint_limit_margin_min_rad"] = leg_margin
     summary["ik_cycle_s"] = _percentiles(final.joints.solve_time)
     summary["multibody_zmp_cycle_s"] = _percentiles(final.analysis.cycle_time)
     summary["wall_time_s"] = elapsed
@@ -226,6 +283,11 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
 
 
 def _report(summary: dict[str, Any], summary_json: str | None) -> None:
+    speed = summary["joint_speed"]
+    if not speed["within_limits"]:
+        print(f"mpcwalk: warning: {speed['joint']} reaches {speed['max_fraction_of_limit']:.2f} x "
+              f"its URDF velocity limit at t = {speed['time_s']:.3f} s; slow the walk down "
+              "(longer --single-support) or lower --step-height", file=sys.stderr)
     text = json.dumps(summary, indent=1)
     if summary_json == "-":
         print(text)
@@ -241,6 +303,9 @@ def _report(summary: dict[str, Any], summary_json: str | None) -> None:
            f"y {after[1] * 100:.2f} cm"))
     print(f"|L_z| peak {lz['without_arm_swing']:.3f} kg m^2/s without arm swing, "
           f"{lz['with_arm_swing']:.3f} with (gain {lz['arm_swing_gain']:g})")
+    speed = summary["joint_speed"]
+    print(f"fastest joint {speed['joint']} at {speed['max_fraction_of_limit']:.2f} of its URDF "
+          f"velocity limit ({speed['speed_rad_s']:.2f} / {speed['limit_rad_s']:.2f} rad/s)")
     for key in ("out", "plot", "html"):
         if key in summary:
             print(f"wrote {summary[key]}", file=sys.stdout)

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import MpcwalkError
 from ..geometry import signed_distance_inside
-from ..params import PreviewWeights, WalkingParameters
+from ..params import FeasibilityLimits, PreviewWeights, WalkingParameters
 from ..steps.footsteps import FootstepPlan, steps_as_triples, stepseq
 from ..steps.reference import ZmpReference
 from ..trajectory import WalkTrajectory
@@ -26,6 +26,29 @@ from .qp.params import QpParameters
 #: step added: first support left, then right 0.2 m ahead, two 10-degree turning steps, feet
 #: brought side by side. ``dx dy dtheta_deg`` triples [m m deg].
 DEFAULT_STEPS = "0 0.095 0  0.2 -0.19 0  0.2 0.19 10  0.2 -0.19 10  0 0.19 0"
+
+
+def default_steps(feet_spacing: float = 0.19) -> str:
+    """:data:`DEFAULT_STEPS` for feet ``feet_spacing`` [m] apart (the lateral values scaled).
+
+    ``default_steps(0.19) == DEFAULT_STEPS``; a robot walks its default plan with its own feet
+    spacing (:func:`mpcwalk.body.fitted_walk.robot_walking_parameters`).
+    """
+    if feet_spacing == 0.19:
+        return DEFAULT_STEPS
+    s, half = f"{feet_spacing:.6g}", f"{feet_spacing / 2:.6g}"
+    return f"0 {half} 0  0.2 -{s} 0  0.2 {s} 10  0.2 -{s} 10  0 {s} 0"
+
+
+def straight_steps(pairs: int = 7, length: float = 0.2, feet_spacing: float = 0.19) -> str:
+    """The seed's straight walk, as ``dx dy dtheta_deg`` triples.
+
+    A first half step, ``pairs`` pairs of ``length`` [m] steps, the feet brought together; feet
+    ``feet_spacing`` [m] apart.
+    """
+    s = f"{feet_spacing:.6g}"
+    steps = [f"0 {feet_spacing / 2:.6g} 0"] + [f"{length:g} -{s} 0  {length:g} {s} 0"] * pairs
+    return "  ".join([*steps, f"0 -{s} 0"])
 
 #: The CoM generators :func:`make_generator` knows.
 GENERATORS = ("preview", "qp")
@@ -44,9 +67,11 @@ def parse_steps(text: str) -> list[tuple[float, float, float]]:
     return steps_as_triples(values)
 
 
-def plan_from_steps(text: str = DEFAULT_STEPS, params: WalkingParameters | None = None) -> FootstepPlan:
+def plan_from_steps(text: str = DEFAULT_STEPS, params: WalkingParameters | None = None,
+                    limits: FeasibilityLimits | None = None) -> FootstepPlan:
     """The stepseq plan of ``"dx dy dtheta_deg ..."`` (the default walk when no text is given)."""
-    return stepseq(parse_steps(text), params=params or WalkingParameters())
+    return stepseq(parse_steps(text), params=params or WalkingParameters(),
+                   limits=limits or FeasibilityLimits())
 
 
 def automatic_qp_parameters(params: WalkingParameters, **overrides: Any) -> tuple[QpParameters, str | None]:
