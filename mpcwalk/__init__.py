@@ -13,16 +13,10 @@ from .body.robots import RobotDescription, available_robots, load_model, robot_d
 from .body.two_stage import two_stage_correction
 from .body.wholebody import JointTrajectory, WholeBodyGenerator, WholeBodyParameters
 from .com.cart_table import CartTable, rollout
+from .com.gains_file import load_gains, save_gains
 from .com.mpc import QpWalkingMpc, compare_generators, zmp_margin
 from .com.online import OnlineWalker
-from .com.preview import (
-    PreviewController,
-    PreviewGains,
-    PreviewState,
-    compute_gains,
-    load_gains,
-    save_gains,
-)
+from .com.preview import PreviewController, PreviewGains, PreviewState, compute_gains
 from .com.qp.params import QpParameters
 from .errors import (
     CommandError,

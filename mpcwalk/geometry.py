@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from .errors import FootstepError
+
 
 def rotation_2d(yaw: float) -> np.ndarray:
     """Rotation matrix of angle ``yaw`` [rad] about the vertical axis, as a 2x2 array."""
@@ -55,7 +57,8 @@ def halfplanes(polygon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     normals = np.column_stack([edges[:, 1], -edges[:, 0]])
     lengths = np.linalg.norm(normals, axis=1)
     if np.any(lengths <= 1e-12):
-        raise ValueError("degenerate polygon: two consecutive vertices coincide")
+        raise FootstepError(None, "degenerate polygon: two consecutive vertices coincide (a sole of zero "
+                            "size, or footsteps so far away that their corners round together)")
     normals /= lengths[:, None]
     offsets = np.einsum("ij,ij->i", normals, polygon)
     return normals, offsets

@@ -14,10 +14,11 @@ rounded silently.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .bounds import MAX_SAMPLES, PlausibleRanges
 from .errors import ParameterError
 
 #: Standard gravity [m/s^2], the single default used everywhere.
@@ -26,12 +27,11 @@ GRAVITY = 9.81
 #: Largest distance [s] between a duration and a whole number of sampling periods.
 DURATION_TOLERANCE = 1e-9
 
-
 def check_finite(obj: object) -> None:
     """Raise :class:`ParameterError` naming the first NaN or infinite numeric field of a dataclass."""
     for f in fields(obj):  # type: ignore[arg-type]
         value = getattr(obj, f.name)
-        if value is None or isinstance(value, (bool, str)):
+        if value is None or isinstance(value, (bool, str)) or hasattr(value, "__dataclass_fields__"):
             continue
         array = np.asarray(value, dtype=float)
         if not np.all(np.isfinite(array)):
@@ -43,7 +43,8 @@ def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> Non
         raise ParameterError(name, value, "must be >= 0" if allow_zero else "must be > 0")
 
 
-def samples_in(name: str, duration: float, sampling_period: float, *, minimum: int = 0) -> int:
+def samples_in(name: str, duration: float, sampling_period: float, *, minimum: int = 0,
+               period_name: str = "sampling period") -> int:
     """Number of sampling periods in a duration, which must be a whole multiple of the period.
 
     Args:
@@ -51,6 +52,7 @@ def samples_in(name: str, duration: float, sampling_period: float, *, minimum: i
         duration: Duration in [s].
         sampling_period: Sampling period in [s].
         minimum: Smallest allowed number of samples.
+        period_name: What the period is called in messages (``"QP period"``).
 
     Returns:
         The integer ``k`` with ``duration = k * sampling_period``.
@@ -58,7 +60,14 @@ def samples_in(name: str, duration: float, sampling_period: float, *, minimum: i
     Raises:
         ParameterError: If the duration is not a multiple of the period or is below the minimum.
     """
+    if not (math.isfinite(sampling_period) and sampling_period > 0.0):
+        period = "sampling_period" if period_name == "sampling period" else period_name.replace(" ", "_")
+        raise ParameterError(period, sampling_period, "must be finite and > 0")
     ratio = duration / sampling_period
+    if not math.isfinite(ratio) or abs(ratio) > MAX_SAMPLES:
+        raise ParameterError(
+            name, duration, f"must last at most {MAX_SAMPLES:g} {period_name}s of {sampling_period:g} s"
+        )
     count = int(round(ratio))
     if abs(count * sampling_period - duration) > DURATION_TOLERANCE:
         low = math.floor(ratio) * sampling_period
@@ -66,12 +75,12 @@ def samples_in(name: str, duration: float, sampling_period: float, *, minimum: i
         raise ParameterError(
             name,
             duration,
-            f"must be a whole number of sampling periods ({sampling_period:g} s), "
+            f"must be a whole number of {period_name}s ({sampling_period:g} s), "
             f"for example {low:.6g} or {high:.6g}",
         )
     if count < minimum:
         raise ParameterError(
-            name, duration, f"must last at least {minimum} sampling period(s) of {sampling_period:g} s"
+            name, duration, f"must last at least {minimum} {period_name}(s) of {sampling_period:g} s"
         )
     return count
 
@@ -97,6 +106,9 @@ class WalkingParameters:
             means the preview time. It must not be shorter than the preview time.
         final_phase_time: Duration in [s] of the final phase with the ZMP midway between the last
             two feet, long enough for the CoM to settle.
+        ranges: The plausible range of every parameter above (:class:`PlausibleRanges`: for
+            example CoM height 0.2-2 m, gravity 1-30 m/s^2, step height 0-0.5 m, preview time at
+            most 10 s, at least 20 samples per single support); widen it to allow more.
     """
 
     single_support_time: float = 0.78
@@ -113,9 +125,12 @@ class WalkingParameters:
     foot_width: float = 0.14
     initial_phase_time: float | None = None
     final_phase_time: float = 2.0
+    ranges: PlausibleRanges = field(default_factory=PlausibleRanges, repr=False)
 
     def __post_init__(self) -> None:
         check_finite(self)
+        if not isinstance(self.ranges, PlausibleRanges):
+            raise ParameterError("ranges", self.ranges, "a PlausibleRanges")
         for name in (
             "single_support_time",
             "double_support_time",
@@ -131,6 +146,10 @@ class WalkingParameters:
         ):
             _check_positive(name, getattr(self, name))
         _check_positive("step_height", self.step_height, allow_zero=True)
+        for f in fields(self.ranges):
+            value = getattr(self, f.name, None)
+            if f.name != "min_single_support_samples" and value is not None:
+                self.ranges.check(f.name, value)
         if abs(self.landing_angle) >= math.pi / 4:
             raise ParameterError("landing_angle", self.landing_angle, "|landing_angle| < pi/4 rad")
         if self.feet_spacing <= self.foot_width:
@@ -155,6 +174,13 @@ class WalkingParameters:
             value = getattr(self, name)
             if value is not None:
                 samples_in(name, value, self.sampling_period, minimum=1)
+        least = self.ranges.min_single_support_samples
+        if self.single_support_time < least * self.sampling_period - DURATION_TOLERANCE:
+            raise ParameterError(
+                "single_support_time", self.single_support_time,
+                f"at least {least} sampling periods ({least * self.sampling_period:g} s at "
+                f"{self.sampling_period:g} s); PlausibleRanges(min_single_support_samples=...) widens it",
+            )
 
     @property
     def step_time(self) -> float:
@@ -225,6 +251,11 @@ class FeasibilityLimits:
     feasible when ``-max_backward <= dx <= max_forward``, ``min_width <= sign * dy <= max_width``,
     ``|dyaw| <= max_rotation`` and, if ``check_overlap``, the two sole rectangles do not overlap.
 
+    Three plausibility bounds catch nonsense that the limits above miss (a 360-degree turn,
+    which lands with the same heading; standing feet kilometres apart; a plan of millions of
+    steps); widen them for unusual uses. ``enabled=False`` turns off every check but
+    ``max_steps``.
+
     Attributes:
         enabled: If False, no feasibility check is made.
         max_forward: Largest forward step in [m].
@@ -234,6 +265,11 @@ class FeasibilityLimits:
         max_width: Largest lateral distance between foot centres in [m].
         max_rotation: Largest change of yaw in one step in [rad].
         check_overlap: Reject steps whose sole rectangles overlap the previous support's.
+        plausible_rotation: Largest ``|dtheta|`` of one step as given [rad] (90 degrees), before
+            any wrapping of the angle.
+        plausible_distance: Largest distance between consecutive supports, and between the
+            standing feet, in [m].
+        max_steps: Largest number of supports in one plan; checked even when ``enabled`` is False.
     """
 
     enabled: bool = True
@@ -243,10 +279,14 @@ class FeasibilityLimits:
     max_width: float = 0.45
     max_rotation: float = math.radians(35.0)
     check_overlap: bool = True
+    plausible_rotation: float = math.radians(90.0)
+    plausible_distance: float = 2.0
+    max_steps: int = 10_000
 
     def __post_init__(self) -> None:
         check_finite(self)
-        for name in ("max_forward", "max_backward", "max_width", "max_rotation"):
+        for name in ("max_forward", "max_backward", "max_width", "max_rotation", "plausible_rotation",
+                     "plausible_distance", "max_steps"):
             _check_positive(name, getattr(self, name))
         if not 0.0 <= self.min_width < self.max_width:
             raise ParameterError("min_width", self.min_width, f"0 <= min_width < max_width={self.max_width}")

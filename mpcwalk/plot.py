@@ -13,19 +13,25 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Patch, Polygon  # noqa: E402
 
+from .geometry import rotation_2d, signed_distance_inside  # noqa: E402
+from .output import atomic_path  # noqa: E402
 from .trajectory import SampledReference, WalkTrajectory  # noqa: E402
 
 _STYLES = ("-", "--", "-.", ":")
+
+
+#: How the ZMP reference is drawn everywhere: thin, dark, dashed, on top of the other curves.
+REFERENCE_STYLE = {"color": "0.1", "lw": 0.9, "ls": (0, (4, 2)), "zorder": 10}
 
 
 def plot_time_axes(axes_pair, trajectories: Sequence[WalkTrajectory], labels: Sequence[str]) -> None:
     """ZMP reference, ZMP and CoM against time, x on the first axes, y on the second."""
     for axis_index, (axes, name) in enumerate(zip(axes_pair, "xy")):
         first = trajectories[0]
-        axes.plot(first.time, first.zmp_reference[:, axis_index], color="0.6", lw=1.0,
-                  label="ZMP reference")
+        axes.plot(first.time, first.zmp_reference[:, axis_index], label="ZMP reference", **REFERENCE_STYLE)
         for number, (trajectory, label) in enumerate(zip(trajectories, labels)):
             style = _STYLES[number % len(_STYLES)]
             axes.plot(trajectory.time, trajectory.zmp[:, axis_index], lw=2.0, ls=style,
@@ -48,11 +54,17 @@ def plot_footprints(axes, reference: SampledReference, trajectories: Sequence[Wa
         alpha = 0.18 if phase.support_side is not None else 0.06
         axes.add_patch(Polygon(phase.polygon, closed=True, fc=colour, ec=colour, alpha=alpha))
     params = schedule.params
-    for step in (schedule.plan.left_start, schedule.plan.right_start, *schedule.plan.supports):
+    plan = schedule.plan
+    for number, step in enumerate((plan.left_start, plan.right_start, *plan.supports[1:])):
         colour = "tab:blue" if step.side.value == "left" else "tab:red"
         axes.add_patch(Polygon(step.sole(params.foot_length, params.foot_width), closed=True,
                                fill=False, ec=colour, lw=1.0))
-    axes.plot(reference.zmp[:, 0], reference.zmp[:, 1], color="0.5", lw=1.0, label="ZMP reference")
+        if number >= 2:  # the landings, numbered as the steps of the title
+            offset = rotation_2d(step.yaw) @ [0.3 * params.foot_length,
+                                              0.25 * step.side.sign * params.foot_width]
+            axes.annotate(str(number - 1), step.position + offset, color=colour, fontsize="small",
+                          ha="center", va="center", weight="bold", zorder=11)
+    axes.plot(reference.zmp[:, 0], reference.zmp[:, 1], label="ZMP reference", **REFERENCE_STYLE)
     for number, (trajectory, label) in enumerate(zip(trajectories, labels)):
         style = _STYLES[number % len(_STYLES)]
         axes.plot(trajectory.zmp[:, 0], trajectory.zmp[:, 1], lw=1.6, ls=style, label=f"ZMP ({label})")
@@ -63,6 +75,30 @@ def plot_footprints(axes, reference: SampledReference, trajectories: Sequence[Wa
     axes.set_xlabel("x [m]")
     axes.set_ylabel("y [m]")
     axes.grid(alpha=0.3)
+    handles, _ = axes.get_legend_handles_labels()
+    handles += [Patch(fc="none", ec="tab:blue", label="left sole (landings numbered)"),
+                Patch(fc="none", ec="tab:red", label="right sole (landings numbered)"),
+                Patch(fc="tab:blue", alpha=0.18, label="left single support"),
+                Patch(fc="tab:red", alpha=0.18, label="right single support"),
+                Patch(fc="0.75", alpha=0.25, label="double support (hull of both soles)")]
+    axes.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2,
+                fontsize="small")
+
+
+def plot_margins(axes, reference: SampledReference, trajectories: Sequence[WalkTrajectory],
+                 labels: Sequence[str]) -> None:
+    """Signed distance of each ZMP to its support polygon's boundary against time (> 0 inside)."""
+    phase_of_sample = reference.schedule.phase_indices()
+    polygons = [phase.polygon for phase in reference.schedule.phases]
+    for number, (trajectory, label) in enumerate(zip(trajectories, labels)):
+        margin = [signed_distance_inside(trajectory.zmp[k], polygons[phase_of_sample[k]])
+                  for k in range(trajectory.sample_count)]
+        axes.plot(trajectory.time, 100 * np.asarray(margin), lw=1.4, ls=_STYLES[number % len(_STYLES)],
+                  label=f"ZMP margin ({label})")
+    axes.axhline(0.0, color="k", lw=0.9, label="polygon boundary (below: ZMP outside)")
+    axes.set_ylabel("signed ZMP margin [cm]")
+    axes.set_xlabel("time [s]")
+    axes.grid(alpha=0.3)
     axes.legend(loc="best", fontsize="small")
 
 
@@ -72,6 +108,7 @@ def plot_walk(
     path: str | Path,
     labels: Sequence[str] | None = None,
     title: str | None = None,
+    margins: bool = False,
 ) -> Path:
     """Write the ZMP/CoM-against-time figure and the top view side by side.
 
@@ -81,6 +118,7 @@ def plot_walk(
         path: Output image file (``.png``, ``.svg``, ``.pdf``).
         labels: One label per trajectory (defaults to the generator names).
         title: Figure title.
+        margins: Add a panel of each ZMP's signed margin in its support polygon against time.
 
     Returns:
         The path written.
@@ -88,15 +126,22 @@ def plot_walk(
     if isinstance(trajectories, WalkTrajectory):
         trajectories = [trajectories]
     labels = list(labels or [t.generator for t in trajectories])
-    figure = plt.figure(figsize=(13, 6.5), constrained_layout=True)
-    grid = figure.add_gridspec(2, 2, width_ratios=[1.3, 1.0])
+    rows = 3 if margins else 2
+    figure = plt.figure(figsize=(13, 6.5 + 2.5 * margins), constrained_layout=True)
+    grid = figure.add_gridspec(rows, 2, width_ratios=[1.3, 1.0])
     time_axes = [figure.add_subplot(grid[0, 0])]
-    time_axes.append(figure.add_subplot(grid[1, 0], sharex=time_axes[0]))
-    plot_time_axes(time_axes, trajectories, labels)
+    time_axes += [figure.add_subplot(grid[row, 0], sharex=time_axes[0]) for row in range(1, rows)]
+    plot_time_axes(time_axes[:2], trajectories, labels)
+    if margins:
+        time_axes[1].set_xlabel("")
+        plot_margins(time_axes[2], reference, trajectories, labels)
     plot_footprints(figure.add_subplot(grid[:, 1]), reference, trajectories, labels)
     if title:
         figure.suptitle(title)
     path = Path(path)
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
+    try:
+        with atomic_path(path) as temporary:
+            figure.savefig(temporary, dpi=110, format=path.suffix.lstrip(".").lower() or None)
+    finally:
+        plt.close(figure)
     return path

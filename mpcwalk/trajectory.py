@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from .errors import ReferenceMismatch
+from .output import atomic_path, check_suffix
 from .params import WalkingParameters
 
 
@@ -152,14 +153,18 @@ class WalkTrajectory:
         return [[*map(repr, map(float, row)), label] for row, label in zip(numbers, self.support)]
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the CSV file (columns in :data:`CSV_COLUMNS`)."""
-        with open(path, "w", newline="") as stream:
+        """Write the CSV file (columns in :data:`CSV_COLUMNS`), atomically (:mod:`mpcwalk.output`)."""
+        with atomic_path(path) as temporary, open(temporary, "w", newline="") as stream:
             writer = csv.writer(stream)
             writer.writerow(CSV_COLUMNS)
             writer.writerows(self.rows())
 
     def to_npz(self, path: str | Path) -> None:
-        """Write all arrays and the parameters (as JSON) to an ``.npz`` file."""
+        """Write all arrays and the parameters (as JSON) to an ``.npz`` file, atomically."""
+        with atomic_path(path) as temporary:
+            self._write_npz(temporary)
+
+    def _write_npz(self, path: Path) -> None:
         np.savez(
             path,
             t=self.time, com=self.com_position, com_velocity=self.com_velocity,
@@ -170,14 +175,17 @@ class WalkTrajectory:
         )
 
     def save(self, path: str | Path) -> None:
-        """Write to CSV or NPZ according to the file's extension."""
-        path = Path(path)
-        if path.suffix == ".npz":
+        """Write to CSV or NPZ according to the file's extension.
+
+        Raises:
+            OutputError: If the extension is neither ``.csv`` nor ``.npz``, or the folder cannot be
+                written.
+        """
+        path = check_suffix(path, (".csv", ".npz"), "trajectory file")
+        if path.suffix.lower() == ".npz":
             self.to_npz(path)
-        elif path.suffix == ".csv":
-            self.to_csv(path)
         else:
-            raise ValueError(f"unknown trajectory file type {path.suffix!r}: use .csv or .npz")
+            self.to_csv(path)
 
 
 def read_csv(path: str | Path) -> dict[str, np.ndarray]:

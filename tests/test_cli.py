@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from mpcwalk.cli import main
-from mpcwalk.com.preview import compute_gains, gains_from_ini
+from mpcwalk.com.gains_file import gains_from_ini
+from mpcwalk.com.preview import compute_gains
 from mpcwalk.trajectory import read_csv
 
 

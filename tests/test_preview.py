@@ -4,9 +4,7 @@ import numpy as np
 import pytest
 
 from mpcwalk.com.cart_table import CartTable, rollout
-from mpcwalk.com.preview import (
-    PreviewController,
-    compute_gains,
+from mpcwalk.com.gains_file import (
     gains_from_ini,
     gains_from_json,
     gains_to_ini,
@@ -14,6 +12,7 @@ from mpcwalk.com.preview import (
     load_gains,
     save_gains,
 )
+from mpcwalk.com.preview import PreviewController, compute_gains
 from mpcwalk.errors import GainsFileError, ParameterError
 from mpcwalk.params import PreviewWeights
 from mpcwalk.steps.reference import zmp_reference

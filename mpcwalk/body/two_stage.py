@@ -196,7 +196,7 @@ def two_stage_correction(
     generator: WholeBodyGenerator,
     trajectory: WalkTrajectory,
     gains: PreviewGains | None = None,
-    progress: bool = False,
+    progress: bool | str = False,
     first: StageResult | None = None,
     fade_in_time: float | None = None,
 ) -> TwoStageResult:
@@ -206,7 +206,7 @@ def two_stage_correction(
         generator: Whole-body IK of the robot.
         trajectory: The cart-table walk (first stage).
         gains: Preview gains of the correction; those of the walk's parameters if None.
-        progress: Show progress bars.
+        progress: Show progress bars; a string labels the second stage's bar.
         first: An already computed first stage for this trajectory (skips its IK).
         fade_in_time: Fade-in of the error [s] (module docstring); the preview time if None.
 
@@ -227,7 +227,7 @@ def two_stage_correction(
 
 
 def run_stage(generator: WholeBodyGenerator, trajectory: WalkTrajectory,
-              progress: bool = False) -> StageResult:
+              progress: bool | str = False) -> StageResult:
     """IK of a walk, then its multibody ZMP."""
     joints = generator.solve(trajectory, progress=progress)
     analysis = analyse_motion(generator.model, joints, trajectory.params.gravity)

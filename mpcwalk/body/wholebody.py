@@ -216,12 +216,12 @@ class WholeBodyGenerator:
         swing.add_tasks(solver, p.arm_swing_weight)
         return swing
 
-    def solve(self, trajectory: WalkTrajectory, progress: bool = False) -> JointTrajectory:
+    def solve(self, trajectory: WalkTrajectory, progress: bool | str = False) -> JointTrajectory:
         """Joint trajectory tracking the feet and CoM of a walk.
 
         Args:
             trajectory: CoM and feet every sampling period (a CoM generator's output).
-            progress: Show a progress bar (tqdm).
+            progress: Show a progress bar (tqdm); a string is the bar's label (its stage).
 
         Returns:
             The joint trajectory and the IK's diagnostics.
@@ -265,7 +265,8 @@ class WholeBodyGenerator:
         if progress:
             from tqdm import tqdm  # noqa: PLC0415
 
-            samples = tqdm(samples, desc=f"whole-body IK ({self.description.name})", unit="sample")
+            label = progress if isinstance(progress, str) else f"whole-body IK ({self.description.name})"
+            samples = tqdm(samples, desc=label, unit="sample")
         for k in samples:
             start = time.perf_counter()
             tasks.set_targets(k, robot.state.q)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
+from ..bounds import PlausibleRanges
 from ..com.pipeline import (
     DEFAULT_STEPS,
     automatic_qp_parameters,
@@ -13,12 +15,14 @@ from ..com.pipeline import (
     make_generator,
     plan_from_steps,
 )
+from ..com.qp.factory import solver_names
 from ..com.qp.params import QpParameters
 from ..errors import MpcwalkError
+from ..output import OutputError, check_suffix
 from ..params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
-from ..steps.commands import run_script
 from ..steps.footsteps import FootstepPlan
 from ..steps.reference import ZmpReference
+from ..steps.script_file import run_script_file
 from ..trajectory import WalkTrajectory
 
 
@@ -27,20 +31,68 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     walk = parser.add_argument_group("walk")
     walk.add_argument("--steps", help='stepseq triples "dx dy dtheta_deg ..." [m m deg] (default: '
                       f'"{DEFAULT_STEPS}", its dy scaled to the --robot feet spacing)')
-    walk.add_argument("--commands", type=Path, help="a script of the seed's text commands (:stepseq ...)")
-    walk.add_argument("--single-support", type=float, help="single support time [s] (0.78)")
-    walk.add_argument("--double-support", type=float, help="double support time [s] (0.02)")
-    walk.add_argument("--step-height", type=float, help="swing foot apex height [m] (0.12)")
-    walk.add_argument("--com-height", type=float, help="CoM height [m] (0.814)")
-    walk.add_argument("--sampling-period", type=float, help="sampling period [s] (0.005)")
-    walk.add_argument("--preview-time", type=float, help="preview time [s] (1.6)")
-    walk.add_argument("--gravity", type=float, help=f"gravity [m/s^2] ({GRAVITY})")
+    walk.add_argument("--commands", type=Path, help="a script of the seed's text commands (:stepseq ...), "
+                      "at most 1 MB and 10,000 lines")
+    ranges = PlausibleRanges()
+    for flag, name, default, unit in WALK_FLAGS:
+        low, high = getattr(ranges, name)
+        label = name.replace("_", " ").replace("com ", "CoM ")
+        walk.add_argument(flag, type=float, metavar={"[s]": "S", "[m]": "M"}.get(unit, "M/S2"),
+                          help=f"{label} {unit} (default {default:g}; plausible {low:g} to {high:g})")
     qp = parser.add_argument_group("QP generator")
-    qp.add_argument("--qp-period", type=float, help="MPC period [s], a multiple of the sampling period (0.1)")
-    qp.add_argument("--qp-horizon", type=float, help="MPC horizon [s] (1.6)")
-    qp.add_argument("--solver", help="proxsuite (default), casadi, or a qpsolvers back end name")
+    qp.add_argument("--qp-period", type=float, help="MPC period [s], a multiple of the sampling period "
+                    "(default 0.1, or the double support time when shorter)")
+    qp.add_argument("--qp-horizon", type=float, help="MPC horizon [s], a multiple of the QP period "
+                    "(default 1.6, rounded to a whole number of QP periods)")
+    qp.add_argument("--solver", help=f"QP back end (default {QpParameters().solver}): "
+                    f"{', '.join(solver_names())}")
     qp.add_argument("--unconstrained", action="store_true", help="drop the ZMP constraints")
     qp.add_argument("--zmp-margin", type=float, help="shrink the support polygons by this much [m]")
+
+
+#: ``(flag, WalkingParameters field, default, unit)`` of the walking-parameter flags.
+WALK_FLAGS = (
+    ("--single-support", "single_support_time", 0.78, "[s]"),
+    ("--double-support", "double_support_time", 0.02, "[s]"),
+    ("--step-height", "step_height", 0.12, "[m]"),
+    ("--com-height", "com_height", 0.814, "[m]"),
+    ("--sampling-period", "sampling_period", 0.005, "[s]"),
+    ("--preview-time", "preview_time", 1.6, "[s]"),
+    ("--gravity", "gravity", GRAVITY, "[m/s^2]"),
+)
+
+#: Library parameter name -> the flag that sets it, for error messages.
+PARAMETER_FLAGS = {name: flag for flag, name, _, _ in WALK_FLAGS} | {
+    "period": "--qp-period", "horizon_time": "--qp-horizon", "solver": "--solver",
+    "zmp_margin": "--zmp-margin", "zmp_error_weight": "--qe", "input_increment_weight": "--r",
+}
+
+#: Allowed extensions of the output flags.
+TRAJECTORY_SUFFIXES = (".csv", ".npz")
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def check_output_flags(args: argparse.Namespace, out_suffixes: tuple[str, ...] = TRAJECTORY_SUFFIXES) -> None:
+    """Check ``--out``, ``--plot``, ``--html`` before any work: known extension, writable folder.
+
+    Raises:
+        OutputError: Naming the flag and what is allowed.
+    """
+    for flag, suffixes in (("out", out_suffixes), ("plot", FIGURE_SUFFIXES), ("html", (".html",)),
+                           ("summary_json", (".json",))):
+        value = getattr(args, flag, None)
+        if value is None or value == "-":
+            continue
+        option = "--" + flag.replace("_", "-")
+        try:
+            path = check_suffix(value, suffixes, f"{option}")
+        except OutputError as error:
+            raise OutputError(value, f"{option}: {error.reason}") from None
+        folder = path.parent
+        if not folder.is_dir():
+            raise OutputError(path, f"{option}: folder {str(folder)!r} does not exist")
+        if not os.access(folder, os.W_OK):
+            raise OutputError(path, f"{option}: folder {str(folder)!r} is not writable")
 
 
 def walking_parameters(args: argparse.Namespace) -> WalkingParameters:
@@ -65,7 +117,7 @@ def footstep_plan(args: argparse.Namespace, params: WalkingParameters,
     """
     limits = limits or FeasibilityLimits()
     if args.commands is not None:
-        session = run_script(args.commands.read_text(), params=params, limits=limits)
+        session = run_script_file(args.commands, params=params, limits=limits)
         plans = session.finished_plans or ((session.plan,) if session.plan is not None else ())
         if not plans:
             raise MpcwalkError(f"{args.commands}: the script defines no footsteps")

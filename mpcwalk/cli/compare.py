@@ -9,7 +9,7 @@ from pathlib import Path
 from ..com.mpc import QpWalkingMpc, compare_generators
 from ..com.pipeline import make_generator
 from ..steps.reference import zmp_reference
-from .common import add_walk_arguments, footstep_plan, qp_parameters, walking_parameters
+from .common import add_walk_arguments, check_output_flags, footstep_plan, qp_parameters, walking_parameters
 
 
 def add_parser(commands) -> None:
@@ -17,12 +17,14 @@ def add_parser(commands) -> None:
     compare = commands.add_parser("compare", help="preview control and QP side by side")
     add_walk_arguments(compare)
     compare.add_argument("--json", action="store_true", help="print the comparison as JSON")
-    compare.add_argument("--plot", type=Path, help="figure of both ZMPs against the polygons")
+    compare.add_argument("--plot", type=Path, help="figure of both ZMPs against the polygons, and their "
+                         "signed margins (.png, .svg, .pdf)")
     compare.set_defaults(handler=command_compare)
 
 
 def command_compare(args: argparse.Namespace) -> int:
     """``mpcwalk compare``."""
+    check_output_flags(args)
     params = walking_parameters(args)
     plan, params = footstep_plan(args, params)
     reference = zmp_reference(plan, params)
@@ -33,7 +35,9 @@ def command_compare(args: argparse.Namespace) -> int:
         from ..plot import plot_walk
 
         plot_walk(reference, trajectories, args.plot, labels=["preview", "qp"],
-                  title="Preview control and QP on the same footsteps")
+                  title=f"Preview control and QP on the same footsteps ({plan.step_count} steps)",
+                  margins=True)
+        result["plot"] = str(args.plot)
     if args.json:
         print(json.dumps(result, indent=1))
     else:
@@ -44,4 +48,6 @@ def command_compare(args: argparse.Namespace) -> int:
                   f"{m['cycle_time_median'] * 1e6:8.1f} us, p99 {m['cycle_time_p99'] * 1e6:8.1f} us")
         print(f"CoM max difference {result['com_max_difference']:.3e} m, "
               f"ZMP max difference {result['zmp_max_difference']:.3e} m")
+        if args.plot:
+            print(f"wrote {args.plot}")
     return 0

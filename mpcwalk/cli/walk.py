@@ -8,8 +8,16 @@ import time
 from pathlib import Path
 
 from ..com.pipeline import GENERATORS, walk_summary
+from ..output import OutputFiles
 from ..steps.reference import zmp_reference
-from .common import add_walk_arguments, footstep_plan, generate, walking_parameters
+from .common import (
+    TRAJECTORY_SUFFIXES,
+    add_walk_arguments,
+    check_output_flags,
+    footstep_plan,
+    generate,
+    walking_parameters,
+)
 from .wholebody import add_wholebody_arguments, fit_to_robot, run_wholebody
 
 
@@ -17,8 +25,10 @@ def add_parser(commands) -> None:
     """Register ``walk``."""
     walk = commands.add_parser("walk", help="generate a walk and write CSV/NPZ and a figure")
     add_walk_arguments(walk)
-    walk.add_argument("--generator", choices=GENERATORS, default="preview")
-    walk.add_argument("--out", type=Path, help="trajectory file (.csv or .npz)")
+    walk.add_argument("--generator", choices=GENERATORS, default="preview",
+                      help="CoM generator: preview (Kajita's preview control) or qp (constrained MPC); "
+                      "default %(default)s")
+    walk.add_argument("--out", type=Path, help="trajectory file (.csv or .npz; .npz with --whole-body)")
     walk.add_argument("--plot", type=Path, help="figure file (.png, .svg, .pdf)")
     walk.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_wholebody_arguments(walk)
@@ -27,6 +37,7 @@ def add_parser(commands) -> None:
 
 def command_walk(args: argparse.Namespace) -> int:
     """``mpcwalk walk``."""
+    check_output_flags(args, (".npz",) if args.whole_body else TRAJECTORY_SUFFIXES)
     params = walking_parameters(args)
     limits = None
     if args.whole_body or args.robot is not None:  # a walk fitted to the robot
@@ -42,15 +53,16 @@ def command_walk(args: argparse.Namespace) -> int:
     summary = walk_summary(trajectory, reference)
     summary["steps"] = plan.step_count
     summary["generation_time_s"] = elapsed
-    if args.out:
-        trajectory.save(args.out)
-        summary["out"] = str(args.out)
-    if args.plot:
-        from ..plot import plot_walk
+    with OutputFiles() as outputs:  # all files or none
+        if args.out:
+            trajectory.save(outputs.stage(args.out))
+            summary["out"] = str(args.out)
+        if args.plot:
+            from ..plot import plot_walk
 
-        plot_walk(reference, trajectory, args.plot,
-                  title=f"{args.generator}: {plan.step_count} steps, ZMP and CoM")
-        summary["plot"] = str(args.plot)
+            plot_walk(reference, trajectory, outputs.stage(args.plot),
+                      title=f"{args.generator}: {plan.step_count} steps, ZMP and CoM")
+            summary["plot"] = str(args.plot)
     if args.json:
         print(json.dumps(summary, indent=1))
     else:

@@ -30,10 +30,13 @@ from typing import Any
 import numpy as np
 
 from ..body.arm_swing import WalkMode
+from ..body.robots import available_robots
 from ..errors import MpcwalkError
+from ..output import OutputFiles
 from ..params import FeasibilityLimits, WalkingParameters
 from ..steps.reference import ZmpReference, zmp_reference
 from ..trajectory import WalkTrajectory
+from .common import check_output_flags
 
 #: ``trajectory_generator(reference, params) -> WalkTrajectory``: the walk's CoM generator.
 TrajectoryGenerator = Callable[[ZmpReference, WalkingParameters], WalkTrajectory]
@@ -53,9 +56,9 @@ def _gain(text: str) -> float | str:
 def add_wholebody_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the whole-body flags to the ``mpcwalk walk`` parser (``--out``/``--plot`` are reused)."""
     group = parser.add_argument_group("whole body")
-    group.add_argument("--robot", help="robot of robots/ (hrp2like with --whole-body): the feet "
-                       "spacing, sole, CoM height, step height and step limits become the "
-                       "robot's unless given")
+    group.add_argument("--robot", help="robot: " + ", ".join(available_robots()) + " or a folder of "
+                       "MPCWALK_ROBOTS_PATH (hrp2like with --whole-body): the feet spacing, sole, CoM "
+                       "height, step height and step limits become the robot's unless given")
     group.add_argument("--whole-body", action="store_true",
                        help="joint trajectory by placo IK, multibody ZMP by pinocchio")
     group.add_argument("--two-stage", action="store_true",
@@ -73,7 +76,8 @@ def add_wholebody_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--html", type=Path, help="meshcat animation of the walk (.html)")
     group.add_argument("--summary-json", nargs="?", const="-", metavar="FILE",
                        help="write the whole-body summary as JSON (stdout without FILE)")
-    group.add_argument("--progress", action="store_true", help="progress bars on stderr")
+    group.add_argument("--progress", action="store_true",
+                       help="progress bars on stderr, one per stage (IK, multibody ZMP, second stage)")
 
 
 def fit_to_robot(args: argparse.Namespace, params: WalkingParameters
@@ -210,25 +214,30 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
     from ..body.wholebody import WholeBodyGenerator  # noqa: PLC0415
 
     started = time.perf_counter()
+    check_output_flags(args, (".npz",))
     out = Path(args.out) if getattr(args, "out", None) else None
-    if out is not None and out.suffix != ".npz":
-        raise MpcwalkError(f"--whole-body writes .npz files, not {out.suffix!r}")
     description = robot_description(getattr(args, "robot", None) or DEFAULT_ROBOT)
     wb_params = wholebody_parameters(args, description)
     progress = bool(getattr(args, "progress", False))
+    robot_name = description.name
+
+    def bar(stage: str) -> bool | str:
+        return f"{robot_name}: IK, {stage}" if progress else False
+
     generator = WholeBodyGenerator(description, wb_params)
     if getattr(args, "com_height", None) is None:
         params = replace(params, com_height=generator.standing_com_height())
     trajectory = trajectory_generator(zmp_reference(plan, params), params)
     leg_margin = check_leg_kinematics(description, generator.model, trajectory)
-    first = run_stage(generator, trajectory, progress)
-    result = two_stage_correction(generator, trajectory, progress=progress, first=first) \
+    first = run_stage(generator, trajectory, bar("first stage"))
+    result = two_stage_correction(generator, trajectory, progress=bar("second stage"), first=first) \
         if args.two_stage else None
     final = result.second if result is not None else first
     other_gain = 0.0 if wb_params.arm_swing_gain != 0.0 else description.walk.arm_swing_gain
     other = run_stage(WholeBodyGenerator(description, replace(wb_params,
                                                               arm_swing_gain=other_gain)),
-                      final.trajectory, progress)
+                      final.trajectory, bar("arm swing " + ("off" if other_gain == 0.0 else "on")
+                                            + " (comparison)"))
     with_swing, without_swing = (final, other) if other_gain == 0.0 else (other, final)
     elapsed = time.perf_counter() - started
 
@@ -257,27 +266,32 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
     summary["wall_time_s"] = elapsed
     summary["walk_duration_s"] = float(final.joints.time[-1] + params.sampling_period)
 
-    if out is not None:
-        np.savez(out, t=final.joints.time, q=final.joints.q,
-                 joint_names=np.array(final.joints.joint_names), com=final.joints.com_target,
-                 com_multibody=final.analysis.com, zmp_ref=trajectory.zmp_reference,
-                 zmp_cart_table=trajectory.zmp, zmp_multibody=final.analysis.zmp,
-                 zmp_multibody_first_stage=first.analysis.zmp,
-                 angular_momentum=final.analysis.momentum[:, 3:],
-                 left_foot=trajectory.left_foot, right_foot=trajectory.right_foot,
-                 robot=description.name)
-        summary["out"] = str(out)
-    if getattr(args, "plot", None):
-        stages = [("multibody ZMP" + (" (first stage)" if result else ""), first.analysis.zmp)]
-        if result is not None:
-            stages.append(("multibody ZMP (second stage)", result.second.analysis.zmp))
-        plot_three_zmps(args.plot, trajectory.time, trajectory.zmp_reference, trajectory.zmp,
-                        stages, title=f"{description.name}: ZMP of the multibody model")
-        summary["plot"] = str(args.plot)
-    if getattr(args, "html", None):
-        from ..body.meshcat_export import write_walk_html  # noqa: PLC0415
+    with OutputFiles() as outputs:  # all files or none
+        if out is not None:
+            np.savez(outputs.stage(out), t=final.joints.time, q=final.joints.q,
+                     joint_names=np.array(final.joints.joint_names), com=final.joints.com_target,
+                     com_multibody=final.analysis.com, zmp_ref=trajectory.zmp_reference,
+                     zmp_cart_table=trajectory.zmp, zmp_multibody=final.analysis.zmp,
+                     zmp_multibody_first_stage=first.analysis.zmp,
+                     angular_momentum=final.analysis.momentum[:, 3:],
+                     left_foot=trajectory.left_foot, right_foot=trajectory.right_foot,
+                     robot=description.name)
+            summary["out"] = str(out)
+        if getattr(args, "plot", None):
+            stages = [("multibody ZMP" + (" (first stage)" if result else ""), first.analysis.zmp)]
+            if result is not None:
+                stages.append(("multibody ZMP (second stage)", result.second.analysis.zmp))
+            plot_three_zmps(outputs.stage(args.plot), trajectory.time, trajectory.zmp_reference,
+                            trajectory.zmp, stages, title=f"{description.name}: ZMP of the multibody model")
+            summary["plot"] = str(args.plot)
+        if getattr(args, "html", None):
+            from ..body.meshcat_export import write_walk_html  # noqa: PLC0415
 
-        summary["html"] = str(write_walk_html(args.html, description, final.joints))
+            write_walk_html(outputs.stage(args.html), description, final.joints)
+            summary["html"] = str(args.html)
+        summary_json = getattr(args, "summary_json", None)
+        if summary_json and summary_json != "-":
+            outputs.stage(summary_json).write_text(json.dumps(summary, indent=1) + "\n")
     _report(summary, getattr(args, "summary_json", None))
     return 0
 
@@ -288,12 +302,9 @@ def _report(summary: dict[str, Any], summary_json: str | None) -> None:
         print(f"mpcwalk: warning: {speed['joint']} reaches {speed['max_fraction_of_limit']:.2f} x "
               f"its URDF velocity limit at t = {speed['time_s']:.3f} s; slow the walk down "
               "(longer --single-support) or lower --step-height", file=sys.stderr)
-    text = json.dumps(summary, indent=1)
     if summary_json == "-":
-        print(text)
+        print(json.dumps(summary, indent=1))
         return
-    if summary_json:
-        Path(summary_json).write_text(text + "\n")
     before, after = (summary["zmp_multibody_error_max"][key] for key in ("before", "after"))
     lz = summary["angular_momentum_z_peak"]
     print(f"{summary['robot']}: {summary['samples']} samples, feet tracked to "

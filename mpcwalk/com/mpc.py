@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from ..bounds import require_finite
 from ..errors import ParameterError
 from ..geometry import signed_distance_inside
 from ..params import PreviewWeights, WalkingParameters
@@ -156,7 +157,7 @@ class QpWalkingMpc:
     def initial_state(self, com_xy: np.ndarray) -> QpState:
         """The robot at rest with its CoM above ``com_xy`` [m] (as the preview controller)."""
         state = np.zeros((3, 2))
-        state[0] = np.asarray(com_xy, dtype=float)
+        state[0] = require_finite("com_xy", com_xy)
         return QpState(state, np.zeros(2))
 
     def polygon_table(self, reference: ZmpReference) -> PolygonTable:
@@ -261,6 +262,8 @@ class QpWalkingMpc:
         Raises:
             NoSolutionFound: If the QP of this cycle has no solution, even solved cold.
         """
+        if not np.isfinite(state.com_state).all():
+            require_finite("state.com_state", state.com_state)
         solution = self.solve(state, reference)
         jerk = solution.jerks[0]
         m = self.cycle_samples
@@ -281,6 +284,7 @@ class QpWalkingMpc:
         the settings (``solver``, ``period``, ...).
         """
         self.reset()
+        require_finite("reference.zmp", reference.zmp)
         return run_generator(self, reference, initial)
 
 

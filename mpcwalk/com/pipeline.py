@@ -6,14 +6,14 @@ walks here, so that ``mpcwalk walk`` and ``mpcwalk bench`` time the same thing.
 
 from __future__ import annotations
 
-from dataclasses import replace
+import math
 from typing import Any
 
 import numpy as np
 
-from ..errors import MpcwalkError
+from ..errors import MpcwalkError, ParameterError
 from ..geometry import signed_distance_inside
-from ..params import FeasibilityLimits, PreviewWeights, WalkingParameters
+from ..params import FeasibilityLimits, PreviewWeights, WalkingParameters, samples_in
 from ..steps.footsteps import FootstepPlan, steps_as_triples, stepseq
 from ..steps.reference import ZmpReference
 from ..trajectory import WalkTrajectory
@@ -74,13 +74,18 @@ def plan_from_steps(text: str = DEFAULT_STEPS, params: WalkingParameters | None 
                    limits=limits or FeasibilityLimits())
 
 
+#: Most QP periods in a horizon chosen automatically (80 for the seed's 0.02 s double support).
+MAX_AUTOMATIC_PERIODS = 100
+
+
 def automatic_qp_parameters(params: WalkingParameters, **overrides: Any) -> tuple[QpParameters, str | None]:
-    """QP parameters for a walk, and a note when the period was chosen for the user.
+    """QP parameters for a walk, and a note when the period or horizon was chosen for the user.
 
     Without an explicit ``period``, the MPC period is the default 0.1 s (Herdt 2010) when the
     double support lasts at least that long; with a shorter double support (the seed's 0.02 s)
     and the ZMP constrained, a jerk held for 0.1 s cannot cross between the feet, so the period
-    becomes the double support time.
+    becomes the double support time. Without an explicit ``horizon_time``, the horizon is then
+    the whole number of those periods nearest the default 1.6 s (1.61 s for a 0.035 s period).
 
     Args:
         params: Walking parameters.
@@ -88,16 +93,41 @@ def automatic_qp_parameters(params: WalkingParameters, **overrides: Any) -> tupl
 
     Returns:
         ``(qp_parameters, note)``; ``note`` is None when nothing was chosen automatically.
+
+    Raises:
+        ParameterError: If the user's horizon is not a whole number of the automatic period; the
+            message names both and the values to set.
     """
     overrides = {k: v for k, v in overrides.items() if v is not None}
-    qp = QpParameters(**overrides)
-    if "period" not in overrides and qp.constrained and params.double_support_time < qp.period:
-        qp = replace(qp, period=params.double_support_time)
-        note = (f"QP period {qp.period:g} s, the double support time (the default "
-                f"{QpParameters().period:g} s needs a double support of at least that long; "
-                "set --qp-period to choose)")
-        return qp, note
-    return qp, None
+    default = QpParameters()
+    constrained = overrides.get("constrained", default.constrained)
+    if "period" in overrides or not constrained or params.double_support_time >= default.period:
+        return QpParameters(**overrides), None
+    period = params.double_support_time
+    horizon = overrides.get("horizon_time")
+    if horizon is None:
+        horizon = max(1, round(default.horizon_time / period)) * period
+    else:
+        try:
+            samples_in("horizon_time", horizon, period, minimum=1, period_name="QP period")
+        except ParameterError as error:
+            raise ParameterError(
+                "horizon_time", horizon,
+                f"{error.allowed}; this QP period is the double support time, chosen because it is "
+                f"shorter than {default.period:g} s (set --qp-period to choose another)") from None
+    qp = QpParameters(**{**overrides, "period": period, "horizon_time": horizon})
+    if qp.period_count > MAX_AUTOMATIC_PERIODS:
+        raise ParameterError(
+            "double_support_time", params.double_support_time,
+            f"too short for the automatic QP period: a {horizon:.6g} s horizon would need "
+            f"{qp.period_count} QP periods of {period:g} s (at most {MAX_AUTOMATIC_PERIODS}); lengthen "
+            f"it to {default.horizon_time / MAX_AUTOMATIC_PERIODS:g} s or more, or set --qp-period "
+            "and --qp-horizon")
+    note = (f"QP period {qp.period:g} s, the double support time (the default {default.period:g} s "
+            "needs a double support of at least that long; set --qp-period to choose)")
+    if "horizon_time" not in overrides and not math.isclose(horizon, default.horizon_time):
+        note += f", horizon {horizon:.6g} s ({qp.period_count} QP periods; set --qp-horizon to choose)"
+    return qp, note
 
 
 def make_generator(name: str, params: WalkingParameters, qp: QpParameters | None = None,

@@ -34,14 +34,13 @@ law equal to the incremental one exactly.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from ..bounds import PlausibleRanges, require_finite
 from ..errors import GainsFileError, ParameterError
 from ..params import GRAVITY, PreviewWeights, samples_in
 from ..steps.reference import ZmpReference
@@ -76,6 +75,16 @@ class PreviewGains:
     f: np.ndarray
     riccati: np.ndarray | None = field(default=None, compare=False)
     weights: PreviewWeights | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("com_height", "sampling_period", "preview_time", "gravity"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ParameterError(name, value, "must be finite and > 0")
+        for name in ("kx", "ks", "f"):
+            require_finite(name, getattr(self, name))
+        if np.shape(self.kx) != (3,) or np.ndim(self.f) != 1 or len(self.f) == 0:
+            raise ParameterError("kx", self.kx, "kx holds 3 gains and f at least one")
 
     @property
     def preview_samples(self) -> int:
@@ -126,6 +135,7 @@ def compute_gains(
     preview_time: float = 1.6,
     gravity: float = GRAVITY,
     weights: PreviewWeights | None = None,
+    ranges: PlausibleRanges | None = None,
 ) -> PreviewGains:
     """Preview gains from the discrete algebraic Riccati equation (scipy).
 
@@ -135,15 +145,21 @@ def compute_gains(
         preview_time: Preview horizon [s], a whole number of periods.
         gravity: Gravity [m/s^2].
         weights: Cost weights; the seed's defaults (Qe = 1, Qx = 0, R = 1e-6) if None.
+        ranges: Plausible ranges of the four values above (the defaults if None).
 
     Returns:
         The gains ``Kx, Ks, F_1..F_N`` with the Riccati solution ``P``.
+
+    Raises:
+        ParameterError: If a value is not finite and positive or outside its plausible range.
     """
     weights = weights or PreviewWeights()
+    ranges = ranges or PlausibleRanges()
     for name, value in (("com_height", com_height), ("sampling_period", sampling_period),
                         ("preview_time", preview_time), ("gravity", gravity)):
         if not (math.isfinite(value) and value > 0):
             raise ParameterError(name, value, "must be finite and > 0")
+        ranges.check(name, value)
     count = samples_in("preview_time", preview_time, sampling_period, minimum=1)
     model = CartTable(sampling_period, com_height, gravity)
     a_aug, b_aug = augmented_system(model)
@@ -170,106 +186,6 @@ def compute_gains(
         riccati=p,
         weights=weights,
     )
-
-
-# --------------------------------------------------------------------------------------------
-# Gains files: the seed's layout (section 2.7.3) and JSON.
-
-
-def gains_to_ini(gains: PreviewGains) -> str:
-    """The seed's parameter file: height, period, preview time, ``Kx``, ``Ks``, ``F_1..F_N``."""
-    lines = [
-        repr(gains.com_height),
-        repr(gains.sampling_period),
-        repr(gains.preview_time),
-        " ".join(repr(float(v)) for v in gains.kx),
-        repr(gains.ks),
-        " ".join(repr(float(v)) for v in gains.f),
-    ]
-    return "\n".join(lines) + "\n"
-
-
-def gains_to_json(gains: PreviewGains) -> str:
-    """JSON with keys ``com_height, sampling_period, preview_time, gravity, kx, ks, f``."""
-    return json.dumps(
-        {
-            "com_height": gains.com_height,
-            "sampling_period": gains.sampling_period,
-            "preview_time": gains.preview_time,
-            "gravity": gains.gravity,
-            "kx": [float(v) for v in gains.kx],
-            "ks": gains.ks,
-            "f": [float(v) for v in gains.f],
-        },
-        indent=1,
-    )
-
-
-def _numbers(line: str, what: str, count: int | None) -> list[float]:
-    try:
-        values = [float(token) for token in line.split()]
-    except ValueError as error:
-        raise GainsFileError(f"gains file: {what} must be numbers: {line.strip()!r}") from error
-    if count is not None and len(values) != count:
-        raise GainsFileError(f"gains file: {what} needs {count} number(s), found {len(values)}")
-    if not all(math.isfinite(v) for v in values):
-        raise GainsFileError(f"gains file: {what} must be finite")
-    return values
-
-
-def gains_from_ini(text: str, gravity: float = GRAVITY) -> PreviewGains:
-    """Read the seed's layout (see :func:`gains_to_ini`); raise :class:`GainsFileError` if malformed."""
-    lines = [line for line in text.splitlines() if line.strip()]
-    names = ("ZMP height", "sampling period", "preview time", "Kx_0 Kx_1 Kx_2", "Ks", "F_1 ... F_N")
-    if len(lines) != len(names):
-        raise GainsFileError(
-            f"gains file: expected {len(names)} non-empty lines ({', '.join(names)}), found {len(lines)}"
-        )
-    (height,), (period,), (preview,) = (_numbers(lines[i], names[i], 1) for i in range(3))
-    kx = _numbers(lines[3], names[3], 3)
-    (ks,) = _numbers(lines[4], names[4], 1)
-    count = samples_in("preview_time", preview, period)
-    f = _numbers(lines[5], names[5], count)
-    return PreviewGains(height, period, preview, gravity, np.array(kx), ks, np.array(f))
-
-
-def gains_from_json(text: str) -> PreviewGains:
-    """Read the JSON layout of :func:`gains_to_json`."""
-    try:
-        data = json.loads(text)
-        gains = PreviewGains(
-            float(data["com_height"]), float(data["sampling_period"]), float(data["preview_time"]),
-            float(data.get("gravity", GRAVITY)), np.asarray(data["kx"], dtype=float),
-            float(data["ks"]), np.asarray(data["f"], dtype=float),
-        )
-    except (KeyError, TypeError, ValueError) as error:
-        raise GainsFileError(f"gains file: malformed JSON ({error})") from error
-    if gains.kx.shape != (3,):
-        raise GainsFileError("gains file: kx needs 3 numbers")
-    if len(gains.f) != samples_in("preview_time", gains.preview_time, gains.sampling_period):
-        raise GainsFileError("gains file: f must hold preview_time / sampling_period numbers")
-    return gains
-
-
-def save_gains(gains: PreviewGains, path: str | Path) -> None:
-    """Write gains to ``path`` (JSON if it ends in ``.json``, else the seed's layout)."""
-    path = Path(path)
-    path.write_text(gains_to_json(gains) if path.suffix == ".json" else gains_to_ini(gains))
-
-
-def load_gains(
-    path: str | Path,
-    com_height: float | None = None,
-    sampling_period: float | None = None,
-    preview_time: float | None = None,
-) -> PreviewGains:
-    """Read gains from ``path``; if parameters are given, raise unless the file's header matches."""
-    path = Path(path)
-    text = path.read_text()
-    gains = gains_from_json(text) if path.suffix == ".json" else gains_from_ini(text)
-    if None not in (com_height, sampling_period, preview_time):
-        gains.check_matches(com_height, sampling_period, preview_time)  # type: ignore[arg-type]
-    return gains
 
 
 # --------------------------------------------------------------------------------------------
@@ -332,7 +248,7 @@ class PreviewController:
         The error sum starts at ``(Kx_0 - sum_j F_j) c / Ks``, the value for which ``u = 0`` at
         rest: the summed law then equals Katayama's incremental law from rest.
         """
-        com_xy = np.asarray(com_xy, dtype=float)
+        com_xy = require_finite("com_xy", com_xy)
         state = np.zeros((3, 2))
         state[0] = com_xy
         return PreviewState(state, self._rest_integral * com_xy, 0)
@@ -348,6 +264,11 @@ class PreviewController:
             The state at sample ``k + 1`` and the jerk ``u(k)`` (2,) [m/s^3] applied in between.
         """
         x = state.com_state
+        if not (np.isfinite(zmp_window).all() and np.isfinite(x).all()
+                and np.isfinite(state.error_sum).all()):
+            require_finite("zmp_window", zmp_window)
+            require_finite("state.com_state", x)
+            require_finite("state.error_sum", state.error_sum)
         error_sum = state.error_sum + zmp_window[0] - self._c @ x
         jerk = -self._kx @ x + self._ks * error_sum + self._f @ zmp_window[1:]
         next_x = self._a @ x + np.outer(self._b, jerk)
@@ -368,6 +289,9 @@ class PreviewController:
         windows = np.lib.stride_tricks.sliding_window_view(padded[1:], window, axis=0)
         feedforward = np.einsum("kdn,n->kd", windows[:count], self._f)
         state = initial or self.initial_state(reference.zmp[0])
+        require_finite("reference.zmp", reference.zmp)
+        require_finite("initial.com_state", state.com_state)
+        require_finite("initial.error_sum", state.error_sum)
         x, error_sum = state.com_state.copy(), state.error_sum.copy()
         a, b, c, kx, ks = self._a, self._b, self._c, self._kx, self._ks
         states = np.empty((count, 3, 2))

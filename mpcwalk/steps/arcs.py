@@ -36,10 +36,16 @@ from .footsteps import (
     standing_feet,
 )
 
+#: Largest number of steps of one arc (the default :attr:`FeasibilityLimits.max_steps`).
+MAX_ARC_STEPS = FeasibilityLimits().max_steps
+
 
 def _arc_angles(angle: float, radius: float, max_arc_step: float) -> list[float]:
     """Signed arc angles [rad] of the successive robot frames (seed equation 1.1)."""
     total, theta_step = abs(angle), max_arc_step / radius
+    if not total * radius / max_arc_step <= MAX_ARC_STEPS:
+        raise FootstepError(None, f"an arc of {math.degrees(angle):.4g} deg at radius {radius:.4g} m needs "
+                            f"more than {MAX_ARC_STEPS} steps of {max_arc_step:g} m")
     count = math.floor(total * radius / max_arc_step + LENGTH_TOLERANCE)
     angles = [k * theta_step for k in range(1, count + 1)]
     if total - count * theta_step > LENGTH_TOLERANCE:

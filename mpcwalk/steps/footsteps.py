@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import FootstepError
 from ..geometry import polygons_overlap, rotation_2d, sole_rectangle
 from ..params import FeasibilityLimits, WalkingParameters
+from .plausible import check_plausible
 
 
 class Side(enum.Enum):
@@ -279,6 +280,7 @@ def check_feasibility(
             (0 for the standing feet) and the offending values next to the allowed range.
     """
     if not limits.enabled:
+        check_plausible(plan, limits)  # max_steps only
         return
     problem = _step_problem(plan.right_start, plan.left_start, params, limits, standing=True)
     if problem is not None:
@@ -287,6 +289,7 @@ def check_feasibility(
         problem = _step_problem(plan.supports[index], plan.supports[index - 1], params, limits)
         if problem is not None:
             raise FootstepError(index, problem)
+    check_plausible(plan, limits)
 
 
 def absolute_plan(
@@ -346,6 +349,10 @@ def stepseq(
         if len(values) != 3 or not all(math.isfinite(v) for v in values):
             raise FootstepError(len(supports), f"a step is three finite numbers, got {tuple(step)}")
         dx, dy, dtheta = values[0], values[1], math.radians(values[2])
+        if limits.enabled and abs(dtheta) > limits.plausible_rotation + LENGTH_TOLERANCE:
+            raise FootstepError(len(supports), f"dtheta={values[2]:g} deg (too much rotation); |dtheta| "
+                                f"must be <= {math.degrees(limits.plausible_rotation):.4g} deg in one "
+                                "step (FeasibilityLimits.plausible_rotation)")
         if supports:
             supports.append(supports[-1].relative(dx, dy, dtheta, supports[-1].side.other))
         elif dy == 0.0:

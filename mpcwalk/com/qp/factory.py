@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+from ...errors import ParameterError
+from ...optional import import_optional
 from .backends import ProxsuiteBackend, QpsolversBackend
 from .condensed import CondensedQp
 from .params import QpParameters
+
+#: The back ends of mpcwalk's own, by name; any other name is a qpsolvers back end.
+OWN_SOLVERS = ("proxsuite", "daqp-direct", "casadi")
+
+
+def solver_names() -> list[str]:
+    """Every name :func:`make_backend` accepts here: :data:`OWN_SOLVERS`, then qpsolvers' installed."""
+    import qpsolvers
+
+    return [*OWN_SOLVERS, *(name for name in qpsolvers.available_solvers if name not in OWN_SOLVERS)]
 
 
 def make_backend(solver: str, condensed: CondensedQp, qp_params: QpParameters):
@@ -16,7 +28,11 @@ def make_backend(solver: str, condensed: CondensedQp, qp_params: QpParameters):
 
         return CasadiBackend(condensed, qp_params)
     if solver == "daqp-direct":
+        import_optional("daqp", "daqp", "solvers")
         from .daqp_backend import DaqpBackend
 
         return DaqpBackend(condensed, qp_params)
+    if solver not in solver_names():
+        raise ParameterError("solver", solver, f"one of {', '.join(solver_names())} (installed here; "
+                             "pip install 'mpcwalk[solvers]' for more)")
     return QpsolversBackend(condensed, qp_params, solver)

@@ -148,7 +148,7 @@ class QpParameters:
             raise ParameterError("points_per_period", self.points_per_period, "must be >= 1")
         if self.max_com_acceleration <= 0.0:
             raise ParameterError("max_com_acceleration", self.max_com_acceleration, "must be > 0")
-        samples_in("horizon_time", self.horizon_time, self.period, minimum=1)
+        samples_in("horizon_time", self.horizon_time, self.period, minimum=1, period_name="QP period")
         object.__setattr__(self, "cost", _enum(CostKind, "cost", self.cost).value)
         object.__setattr__(self, "terminal", _enum(TerminalCondition, "terminal", self.terminal).value)
         object.__setattr__(
@@ -163,7 +163,7 @@ class QpParameters:
     @property
     def period_count(self) -> int:
         """Number ``N`` of MPC periods in the horizon."""
-        return samples_in("horizon_time", self.horizon_time, self.period)
+        return samples_in("horizon_time", self.horizon_time, self.period, period_name="QP period")
 
     def samples_per_period(self, sampling_period: float) -> int:
         """Number ``m`` of sampling periods in one MPC period.
