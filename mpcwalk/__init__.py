@@ -18,6 +18,14 @@ from .com.mpc import QpWalkingMpc, compare_generators, zmp_margin
 from .com.online import OnlineWalker
 from .com.preview import PreviewController, PreviewGains, PreviewState, compute_gains
 from .com.qp.params import QpParameters
+from .com.velocity import (
+    KinematicRegion,
+    VelocityCommand,
+    VelocityQpParameters,
+    VelocitySchedule,
+    VelocityWalker,
+    walk_velocity,
+)
 from .errors import (
     CommandError,
     FootstepError,
@@ -29,6 +37,8 @@ from .errors import (
     ParameterError,
     ReferenceMismatch,
     RobotNotFound,
+    VelocityClampedWarning,
+    VelocityCommandError,
 )
 from .params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
 from .steps.arcs import arc, arc_centered
@@ -62,6 +72,7 @@ __all__ = [
     "FrameNotFound",
     "GainsFileError",
     "JointTrajectory",
+    "KinematicRegion",
     "LegGeometry",
     "LegPoseUnreachable",
     "MissingDependency",
@@ -82,6 +93,12 @@ __all__ = [
     "Side",
     "SupportPhase",
     "SupportSchedule",
+    "VelocityClampedWarning",
+    "VelocityCommand",
+    "VelocityCommandError",
+    "VelocityQpParameters",
+    "VelocitySchedule",
+    "VelocityWalker",
     "WalkMode",
     "WalkTrajectory",
     "WalkingParameters",
@@ -111,6 +128,7 @@ __all__ = [
     "standing_feet",
     "stepseq",
     "two_stage_correction",
+    "walk_velocity",
     "zmp_margin",
     "zmp_reference",
     "__version__",

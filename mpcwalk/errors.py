@@ -132,3 +132,30 @@ class NoSolutionFound(MpcwalkError):
         where = f" at cycle {cycle}" if cycle is not None else ""
         extra = f": {detail}" if detail else ""
         super().__init__(f"QP has no solution{where} (status {status}){extra}")
+
+
+class VelocityCommandError(MpcwalkError, ValueError):
+    """A velocity command asks for steps the kinematic region does not allow.
+
+    Attributes:
+        component: ``'vx'``, ``'vy'`` or ``'wz'``.
+        value: The commanded value [m/s or rad/s].
+        low: Smallest allowed value.
+        high: Largest allowed value.
+    """
+
+    def __init__(self, component: str, value: float, low: float, high: float, why: str = ""):
+        self.component = component
+        self.value = value
+        self.low = low
+        self.high = high
+        reason = f" ({why})" if why else ""
+        super().__init__(
+            f"velocity command {component}={value:g} is beyond the kinematic region: allowed "
+            f"{low:.4g} <= {component} <= {high:.4g}{reason}; lower it, or clamp it "
+            "(on_infeasible_command='clamp', --clamp-velocity)"
+        )
+
+
+class VelocityClampedWarning(UserWarning):
+    """A velocity command beyond the kinematic region was clamped to the nearest allowed one."""

@@ -1,0 +1,259 @@
+"""The support phases and polygons over one cycle's horizon, with the next footsteps as variables.
+
+The walk follows the phases of :func:`mpcwalk.steps.schedule.build_schedule`: an initial phase
+with the ZMP between the standing feet; for every step ``i`` a double support ``DS_i`` that shifts
+the ZMP onto support ``s_i`` and a single support ``SS_i`` on ``s_i`` while the other foot swings
+to ``s_{i+1}``; then, after the last landing ``s_L``, a double support to the middle of the feet
+and the final phase. A footstep is a QP variable until its swing begins (the seed's descendant
+keeps re-planning the flying foot; here it is fixed at lift-off, so that the swing is the
+reference's quintic, unchanged), and its yaw is set before the QP (:class:`FootRef`).
+
+Polygons, all linear in the footstep variables ``f``:
+
+- single support on ``s_i``: the sole rectangle rotated by its yaw, translated by ``f_i``;
+- double support with both feet on the ground and known: the convex hull of both soles (the
+  schedule's polygon);
+- double support towards a variable ``s_i``: the blend ``(1 - s) A + s B`` (Minkowski sum) of the
+  two soles, ``s`` growing linearly over the phase. Its edges have the normals of both soles and
+  offsets ``(1 - s) h_A(n) + s h_B(n)`` (support functions), so it is convex in ``(p, f)``, lies
+  inside the hull of the soles, and varies linearly in time: the chord argument of
+  :mod:`mpcwalk.com.qp.sampling` still bounds the ZMP between key samples. (The hull itself is
+  not convex in the footstep.)
+
+The ZMP centring reference is the support's centre, blended with the reference's quintic
+``sigma`` in double support, as :func:`mpcwalk.steps.reference.zmp_reference` does.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...geometry import convex_hull, halfplanes, rotation_2d
+from ...params import WalkingParameters
+from ...steps.footsteps import Footstep, Side
+from ...steps.reference import quintic
+
+
+class Phase(enum.Enum):
+    """Kind of phase of a sample."""
+
+    INITIAL = "initial"
+    DOUBLE = "double"
+    SINGLE = "single"
+    FINAL_DOUBLE = "final_double"
+    FINAL = "final"
+
+
+@dataclass(frozen=True)
+class FootRef:
+    """A support foot of the horizon: known, or a QP variable with a yaw fixed beforehand.
+
+    Attributes:
+        side: Which foot.
+        yaw: Heading [rad], world frame.
+        position: ``(2,)`` sole centre [m] if known, else None.
+        slot: Index among the cycle's footstep variables, or None if known.
+    """
+
+    side: Side
+    yaw: float
+    position: np.ndarray | None = None
+    slot: int | None = None
+
+    @classmethod
+    def known(cls, step: Footstep) -> FootRef:
+        """A foot already placed."""
+        return cls(step.side, step.yaw, step.position, None)
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Samples of the phases: ``start`` of ``DS_0`` (None: standing), ``final`` index ``L`` or None."""
+
+    double: int
+    single: int
+    start: int | None
+    final: int | None
+
+    @property
+    def step(self) -> int:
+        """Samples of one step (double plus single support)."""
+        return self.double + self.single
+
+    def phase(self, sample: int) -> tuple[Phase, int, float]:
+        """``(kind, step index, progress in (0, 1])`` of an absolute sample."""
+        if self.start is None or sample < self.start:
+            return Phase.INITIAL, -1, 1.0
+        offset = sample - self.start
+        index, within = divmod(offset, self.step)
+        if self.final is not None and index >= self.final:
+            rest = sample - (self.start + self.final * self.step)
+            if rest < self.double:
+                return Phase.FINAL_DOUBLE, self.final, (rest + 1) / self.double
+            return Phase.FINAL, self.final, 1.0
+        if within < self.double:
+            return Phase.DOUBLE, index, (within + 1) / self.double
+        return Phase.SINGLE, index, 1.0
+
+    def double_start(self, index: int) -> int:
+        """First sample of ``DS_index``."""
+        return self.start + index * self.step
+
+    def swing_start(self, index: int) -> int:
+        """First sample of the swing that lands on support ``index`` (``SS_{index-1}``)."""
+        return self.start + (index - 1) * self.step + self.double
+
+    def phase_starts(self, first: int, last: int) -> np.ndarray:
+        """Absolute first samples of the phases starting in ``(first, last]``."""
+        if self.start is None:
+            return np.zeros(0, dtype=int)
+        starts = []
+        index = max(0, (first - self.start) // self.step - 1)
+        while True:
+            ds = self.start + index * self.step
+            if ds > last:
+                break
+            if self.final is not None and index >= self.final:
+                starts += [ds, ds + self.double]
+                break
+            starts += [ds, ds + self.double]
+            index += 1
+        starts = np.array(starts, dtype=int)
+        return starts[(starts > first) & (starts <= last)]
+
+
+def _sole_planes(yaw: float, params: WalkingParameters) -> tuple[np.ndarray, np.ndarray]:
+    """Normals ``(4, 2)`` and half-extents ``(4,)`` of a sole rectangle centred at the origin."""
+    rotation = rotation_2d(yaw)
+    normals = np.array([rotation[:, 0], rotation[:, 1], -rotation[:, 0], -rotation[:, 1]])
+    half = np.array([params.foot_length, params.foot_width, params.foot_length, params.foot_width]) / 2
+    return normals, half
+
+
+def _support(normals: np.ndarray, yaw: float, params: WalkingParameters) -> np.ndarray:
+    """Support function ``h(n)`` [m] of a sole centred at the origin, for each row of ``normals``."""
+    rotation = rotation_2d(yaw)
+    along, across = normals @ rotation[:, 0], normals @ rotation[:, 1]
+    return params.foot_length / 2 * np.abs(along) + params.foot_width / 2 * np.abs(across)
+
+
+@dataclass(frozen=True)
+class SupportRows:
+    """One support polygon as ``n_e . p <= offset_e + sum_q weight_q n_e . f_q``.
+
+    Attributes:
+        normals: ``(E, 2)`` unit outward normals.
+        offsets: ``(E,)`` constant part [m] (known feet folded in).
+        weights: ``(F,)`` weight of every footstep variable.
+    """
+
+    normals: np.ndarray
+    offsets: np.ndarray
+    weights: np.ndarray
+
+
+class HorizonPlan:
+    """The supports of one cycle's horizon and their polygons and centres at any sample.
+
+    Args:
+        feet: Support feet ``s_0 .. s_J`` (known ones first, then variables).
+        timing: Phase timing.
+        standing: ``(left, right)`` standing feet of the initial phase.
+        params: Walking parameters (sole size).
+    """
+
+    def __init__(self, feet: list[FootRef], timing: Timing, standing: tuple[Footstep, Footstep],
+                 params: WalkingParameters):
+        self.feet, self.timing, self.params = feet, timing, params
+        self.slot_count = sum(foot.slot is not None for foot in feet)
+        self.standing = tuple(FootRef.known(step) for step in standing)
+        self._cache: dict[tuple, SupportRows] = {}
+
+    def _pair(self, index: int) -> tuple[FootRef, FootRef]:
+        """``(previous, this)`` support of step ``index``, with the horizon's tail held."""
+        feet = self.feet
+        if index == 0:
+            return _middle(*self.standing), feet[0]
+        if index >= len(feet):  # support beyond the horizon's variables: stay on the last one
+            return feet[-1], feet[-1]
+        return feet[index - 1], feet[index]
+
+    def _weights(self, *terms: tuple[FootRef, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Constant ``(2,)`` and variable ``(F,)`` parts of ``sum weight * position``."""
+        constant, weights = np.zeros(2), np.zeros(self.slot_count)
+        for foot, weight in terms:
+            if foot.slot is None:
+                constant = constant + weight * foot.position
+            else:
+                weights[foot.slot] += weight
+        return constant, weights
+
+    def centre(self, sample: int) -> tuple[np.ndarray, np.ndarray]:
+        """ZMP centring reference at ``sample``: constant ``(2,)`` and footstep weights ``(F,)``."""
+        kind, index, progress = self.timing.phase(sample)
+        sigma = float(quintic(np.array(progress)))
+        if kind is Phase.INITIAL:
+            return self._weights((self.standing[0], 0.5), (self.standing[1], 0.5))
+        if kind is Phase.SINGLE:
+            return self._weights((self._pair(index)[1], 1.0))
+        if kind is Phase.DOUBLE:
+            before, after = self._pair(index)
+            if index == 0:
+                return self._weights((self.standing[0], 0.5 * (1 - sigma)),
+                                     (self.standing[1], 0.5 * (1 - sigma)), (after, sigma))
+            return self._weights((before, 1 - sigma), (after, sigma))
+        last, previous = self.feet[index], self.feet[index - 1]
+        if kind is Phase.FINAL_DOUBLE:
+            return self._weights((previous, 1 - sigma / 2), (last, sigma / 2))
+        return self._weights((previous, 0.5), (last, 0.5))
+
+    def polygon(self, sample: int) -> SupportRows:
+        """Support polygon rows at ``sample`` (not shrunk)."""
+        kind, index, progress = self.timing.phase(sample)
+        key = (kind, index, progress if kind is Phase.DOUBLE else 0.0)
+        rows = self._cache.get(key)
+        if rows is None:
+            rows = self._cache[key] = self._polygon(kind, index, progress)
+        return rows
+
+    def _polygon(self, kind: Phase, index: int, progress: float) -> SupportRows:
+        if kind is Phase.INITIAL or (kind is Phase.DOUBLE and index == 0):
+            return self._hull(*self.standing)
+        if kind in (Phase.FINAL_DOUBLE, Phase.FINAL):
+            return self._hull(self.feet[index - 1], self.feet[index])
+        before, after = self._pair(index)
+        if kind is Phase.SINGLE or before is after:
+            return self._sole(after if kind is Phase.SINGLE else before)
+        if before.slot is None and after.slot is None:
+            return self._hull(before, after)
+        return self._blend(before, after, progress)
+
+    def _hull(self, first: FootRef, second: FootRef) -> SupportRows:
+        corners = [Footstep(*foot.position, foot.yaw, foot.side).sole(self.params.foot_length,
+                                                                      self.params.foot_width)
+                   for foot in (first, second)]
+        normals, offsets = halfplanes(convex_hull(np.vstack(corners)))
+        return SupportRows(normals, offsets, np.zeros(self.slot_count))
+
+    def _sole(self, foot: FootRef) -> SupportRows:
+        normals, half = _sole_planes(foot.yaw, self.params)
+        constant, weights = self._weights((foot, 1.0))
+        return SupportRows(normals, half + normals @ constant, weights)
+
+    def _blend(self, before: FootRef, after: FootRef, s: float) -> SupportRows:
+        normals_a, _ = _sole_planes(before.yaw, self.params)
+        normals_b, _ = _sole_planes(after.yaw, self.params)
+        same = abs(np.remainder(before.yaw - after.yaw + np.pi, 2 * np.pi) - np.pi) < 1e-9
+        normals = normals_a if same else np.vstack([normals_a, normals_b])
+        offsets = ((1 - s) * _support(normals, before.yaw, self.params)
+                   + s * _support(normals, after.yaw, self.params))
+        constant, weights = self._weights((before, 1 - s), (after, s))
+        return SupportRows(normals, offsets + normals @ constant, weights)
+
+
+def _middle(left: FootRef, right: FootRef) -> FootRef:
+    """A known point midway between two known feet (for the first ZMP shift)."""
+    return FootRef(left.side, 0.5 * (left.yaw + right.yaw), 0.5 * (left.position + right.position))

@@ -1,0 +1,260 @@
+"""The QP of one cycle of the velocity-driven walk (Herdt et al. 2010), condensed.
+
+Decision variables, both axes: the jerks ``u_x, u_y`` (``N`` each, constant over an MPC period)
+and the positions ``f_x, f_y`` of the ``F`` footsteps of the horizon not yet placed,
+``z = (u_x, u_y, f_x, f_y)``. With the condensed prediction of :func:`mpcwalk.com.qp.problem.prediction`
+(``c'_i = V_s x + V_u u``, ``p_i = Z_s x + Z_u u`` at the MPC samples, per axis) and the ZMP
+centring reference ``z_i = z^0_i + W_i f`` (support centres, :mod:`~mpcwalk.com.velocity.horizon`):
+
+.. math::
+
+    \\min_{u, f} \\; \\frac{\\alpha}{2} \\sum_{i=1}^{N} \\|c'_i - R(\\theta_i) v_{cmd}\\|^2
+        + \\frac{\\beta}{2} \\sum_{i=1}^{N} \\|p_i - z^0_i - W_i f\\|^2
+        + \\frac{\\gamma}{2} \\sum_{i=0}^{N-1} \\|u_i\\|^2
+
+subject to, at the key samples ``j`` of :class:`~mpcwalk.com.qp.sampling.KeySampler`,
+``n_e^T p(k + j) <= d_e - \\delta_j + \\sum_q w_{j,q} n_e^T f_q`` (the rotated polygons of
+:class:`~mpcwalk.com.velocity.horizon.HorizonPlan`, shrunk by the interpolation bound
+``\\delta_j``), ``|c''| <= a_max`` at the MPC samples, and for every variable footstep the
+kinematic region ``\\nu^T R(\\psi_{prev})^T (f_q - f_{prev}) <= \\delta`` in the frame of the
+previous support. ``theta_i`` is the predicted heading, ``R`` the rotation by it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...geometry import rotation_2d
+from ..qp.condensed import QpProblem
+from ..qp.problem import Prediction
+from ..qp.sampling import KeySampler
+from .horizon import HorizonPlan
+from .params import KinematicRegion, VelocityQpParameters
+
+
+@dataclass(frozen=True)
+class VelocityCycle:
+    """Everything one cycle's QP depends on, read by the condensed and the casadi formulations.
+
+    Attributes:
+        sample: Current sample ``k``.
+        com_state: ``(3, 2)`` state ``[c, c', c'']`` of both axes.
+        velocity_reference: ``(N, 2)`` CoM velocity reference at the MPC samples [m/s], world frame.
+        centre_constant: ``(N, 2)`` known part of the ZMP centring reference [m].
+        centre_weights: ``(N, F)`` weights of the footstep variables in it.
+        zmp_steps: ``(R,)`` fine step ``j`` (1-based) of every ZMP row.
+        zmp_normals: ``(R, 2)`` unit outward normals.
+        zmp_offsets: ``(R,)`` offsets [m], known feet folded in, shrunk.
+        zmp_weights: ``(R, F)`` footstep weights of the offsets.
+        kinematic_normals: ``(Q, 2)`` world-frame normals on ``f_q - f_prev``.
+        kinematic_offsets: ``(Q,)`` offsets [m] (a known previous foot folded in).
+        kinematic_slot: ``(Q,)`` variable ``q`` of every kinematic row.
+        kinematic_previous: ``(Q,)`` variable of the previous foot, -1 when it is known.
+        acceleration_limit: Bound on ``|c''|`` at the MPC samples [m/s^2].
+        footstep_count: ``F``.
+        mean_velocity_reference: ``(N, 2)`` reference of the mean CoM velocity over the step
+            (``window`` samples) ending at each MPC sample [m/s], world frame.
+        window_start_positions: ``(N, 2)`` CoM position [m] at the start of each of those
+            windows when it is now or in the past (NaN when it is in the horizon).
+    """
+
+    sample: int
+    com_state: np.ndarray
+    velocity_reference: np.ndarray
+    centre_constant: np.ndarray
+    centre_weights: np.ndarray
+    zmp_steps: np.ndarray
+    zmp_normals: np.ndarray
+    zmp_offsets: np.ndarray
+    zmp_weights: np.ndarray
+    kinematic_normals: np.ndarray
+    kinematic_offsets: np.ndarray
+    kinematic_slot: np.ndarray
+    kinematic_previous: np.ndarray
+    acceleration_limit: float
+    footstep_count: int
+    mean_velocity_reference: np.ndarray | None = None
+    window_start_positions: np.ndarray | None = None
+    stopping: bool = False
+
+
+def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
+                   velocity_reference: np.ndarray, sampler: KeySampler, region: KinematicRegion,
+                   qp: VelocityQpParameters, mean_velocity_reference: np.ndarray | None = None,
+                   window_start_positions: np.ndarray | None = None,
+                   stopping: bool = False) -> VelocityCycle:
+    """The data of the cycle at ``sample``.
+
+    Args:
+        plan: The horizon's supports.
+        sample: Current sample ``k``.
+        com_state: ``(3, 2)`` current state.
+        velocity_reference: ``(N, 2)`` velocity reference at the MPC samples [m/s].
+        sampler: Key samples and their interpolation shrink.
+        region: Kinematic region of the footsteps.
+        qp: QP settings (margin, acceleration bound).
+        mean_velocity_reference: ``(N, 2)`` mean-velocity reference [m/s] (zeros if None).
+        window_start_positions: ``(N, 2)`` known window-start positions [m] (zeros if None).
+        stopping: Whether the robot stands or stops (see :class:`VelocityCycle`).
+    """
+    m, n = sampler.m, sampler.n
+    fine = m * n
+    starts = plan.timing.phase_starts(sample, sample + fine)
+    steps, coefficients = sampler.steps_and_coefficients(sample, starts)
+    limit = max(qp.max_com_acceleration, float(np.abs(com_state[2]).max()))
+    normals, offsets, weights, rows = [], [], [], []
+    for step, coefficient in zip(steps, coefficients):
+        support = plan.polygon(sample + int(step))
+        shrink = coefficient * limit * np.abs(support.normals).sum(axis=1) + qp.zmp_margin
+        normals.append(support.normals)
+        offsets.append(support.offsets - shrink)
+        weights.append(np.repeat(support.weights[None], len(support.offsets), axis=0))
+        rows.append(np.full(len(support.offsets), step))
+    centres = [plan.centre(sample + m * i) for i in range(1, n + 1)]
+    kinematic = [[], [], [], []]
+    for index, foot in enumerate(plan.feet):
+        if foot.slot is None:
+            continue
+        previous = plan.feet[index - 1]
+        local_normals, local_offsets = region.halfplanes(foot.side)
+        world = local_normals @ rotation_2d(previous.yaw).T
+        if previous.slot is None:
+            local_offsets = local_offsets + world @ previous.position
+        kinematic[0].append(world)
+        kinematic[1].append(local_offsets)
+        kinematic[2].append(np.full(len(local_offsets), foot.slot))
+        kinematic[3].append(np.full(len(local_offsets), -1 if previous.slot is None else previous.slot))
+    count = plan.slot_count
+
+    def stack(items, shape):
+        return np.concatenate(items) if items else np.zeros(shape)
+
+    row_count = sum(len(r) for r in rows)
+    return VelocityCycle(
+        sample, np.array(com_state, dtype=float), np.asarray(velocity_reference, dtype=float),
+        np.array([c for c, _ in centres]), np.array([w for _, w in centres]).reshape(n, count),
+        stack(rows, (0,)).astype(int), stack(normals, (0, 2)), stack(offsets, (0,)),
+        stack(weights, (0, count)).reshape(row_count, count), stack(kinematic[0], (0, 2)),
+        stack(kinematic[1], (0,)), stack(kinematic[2], (0,)).astype(int),
+        stack(kinematic[3], (0,)).astype(int), limit, count,
+        np.zeros((n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
+        np.zeros((n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
+        stopping)
+
+
+#: Factor on the whole objective handed to the solvers (the minimiser does not change).
+COST_SCALE = 1e3
+
+
+class VelocityQp:
+    """Builds the condensed QP of a cycle from the prediction and the weights.
+
+    Args:
+        pred: Condensed prediction of one axis.
+        qp: Weights and settings.
+    """
+
+    def __init__(self, pred: Prediction, qp: VelocityQpParameters, window: int):
+        self.pred, self.qp, self.window = pred, qp, window
+        rows = pred.mpc_steps - 1
+        self.velocity_input = pred.state_from_input[rows, 1, :]
+        self.velocity_state = pred.state_from_state[rows, 1, :]
+        self.zmp_input = pred.zmp_from_input[rows]
+        self.zmp_state = pred.zmp_from_state[rows]
+        self.acceleration_input = pred.state_from_input[rows, 2, :]
+        self.acceleration_state = pred.state_from_state[rows, 2, :]
+        n = pred.period_count
+        alpha, beta, gamma = qp.velocity_weight, qp.zmp_centering_weight, qp.jerk_weight
+        # Mean velocity over the window ending at each MPC sample: (c(j) - c(j - window)) / (window T).
+        scale = 1.0 / (window * pred.model.sampling_period)
+        position_input, position_state = pred.state_from_input[:, 0, :], pred.state_from_state[:, 0, :]
+        starts = pred.mpc_steps - window
+        self.window_in_horizon = starts >= 1
+        self.mean_input = scale * position_input[rows].copy()
+        self.mean_state = scale * position_state[rows].copy()
+        future = np.flatnonzero(self.window_in_horizon)
+        self.mean_input[future] -= scale * position_input[starts[future] - 1]
+        self.mean_state[future] -= scale * position_state[starts[future] - 1]
+        self.mean_scale = scale
+        base = beta * self.zmp_input.T @ self.zmp_input + gamma * np.eye(n)
+        self.jerk_hessian = (alpha * self.velocity_input.T @ self.velocity_input
+                             + qp.mean_velocity_weight * self.mean_input.T @ self.mean_input + base)
+        self.stop_weight = alpha + qp.mean_velocity_weight
+        self.stop_hessian = self.stop_weight * self.velocity_input.T @ self.velocity_input + base
+
+    def build(self, cycle: VelocityCycle) -> QpProblem:
+        """``min 1/2 z^T H z + g^T z`` s.t. ``l <= C z <= u`` for ``z = (u_x, u_y, f_x, f_y)``."""
+        n, f = self.pred.period_count, cycle.footstep_count
+        beta, alpha = self.qp.zmp_centering_weight, self.qp.velocity_weight
+        size = 2 * n + 2 * f
+        w = cycle.centre_weights
+        hessian = np.zeros((size, size))
+        gradient = np.zeros(size)
+        zmp_free = self.zmp_state @ cycle.com_state - cycle.centre_constant  # (N, 2)
+        velocity_free = self.velocity_state @ cycle.com_state - cycle.velocity_reference
+        known = np.where(self.window_in_horizon[:, None], 0.0, cycle.window_start_positions)
+        mean_free = (self.mean_state @ cycle.com_state - self.mean_scale * known
+                     - cycle.mean_velocity_reference)
+        alpha_mean = self.qp.mean_velocity_weight
+        jerk_hessian = self.jerk_hessian
+        if cycle.stopping:
+            alpha, alpha_mean, jerk_hessian = self.stop_weight, 0.0, self.stop_hessian
+        for axis in (0, 1):
+            u = slice(axis * n, (axis + 1) * n)
+            p = slice(2 * n + axis * f, 2 * n + (axis + 1) * f)
+            hessian[u, u] = jerk_hessian
+            hessian[u, p] = -beta * self.zmp_input.T @ w
+            hessian[p, u] = hessian[u, p].T
+            hessian[p, p] = beta * w.T @ w
+            gradient[u] = (alpha * self.velocity_input.T @ velocity_free[:, axis]
+                           + alpha_mean * self.mean_input.T @ mean_free[:, axis]
+                           + beta * self.zmp_input.T @ zmp_free[:, axis])
+            gradient[p] = -beta * w.T @ zmp_free[:, axis]
+        blocks, lower, upper = [], [], []
+        # ZMP inside the polygons: n . (Z_s x + Z_u u) - w n . f <= offset.
+        steps = cycle.zmp_steps - 1
+        zmp_input = self.pred.zmp_from_input[steps]  # (R, N)
+        free = np.einsum("rb,bd->rd", self.pred.zmp_from_state[steps], cycle.com_state)
+        normals = cycle.zmp_normals
+        zmp_rows = np.zeros((len(steps), size))
+        zmp_rows[:, :n] = normals[:, :1] * zmp_input
+        zmp_rows[:, n: 2 * n] = normals[:, 1:] * zmp_input
+        zmp_rows[:, 2 * n: 2 * n + f] = -normals[:, :1] * cycle.zmp_weights
+        zmp_rows[:, 2 * n + f:] = -normals[:, 1:] * cycle.zmp_weights
+        blocks.append(zmp_rows)
+        upper.append(cycle.zmp_offsets - np.einsum("rd,rd->r", normals, free))
+        lower.append(np.full(len(steps), -np.inf))
+        # |c''| <= a_max at the MPC samples, both axes.
+        acceleration = np.zeros((2 * n, size))
+        acceleration[:n, :n] = acceleration[n:, n: 2 * n] = self.acceleration_input
+        free = (self.acceleration_state @ cycle.com_state).T.reshape(-1)
+        blocks.append(acceleration)
+        upper.append(cycle.acceleration_limit - free)
+        lower.append(-cycle.acceleration_limit - free)
+        # Kinematic region: n . (f_q - f_prev) <= offset.
+        count = len(cycle.kinematic_offsets)
+        kinematic = np.zeros((count, size))
+        for row in range(count):
+            for axis in (0, 1):
+                base = 2 * n + axis * f
+                kinematic[row, base + cycle.kinematic_slot[row]] += cycle.kinematic_normals[row, axis]
+                if cycle.kinematic_previous[row] >= 0:
+                    kinematic[row, base + cycle.kinematic_previous[row]] -= (
+                        cycle.kinematic_normals[row, axis])
+        blocks.append(kinematic)
+        upper.append(cycle.kinematic_offsets)
+        lower.append(np.full(count, -np.inf))
+        empty = np.zeros((0, size))
+        # Scaled so that the solvers' absolute tolerances (about 1e-10) also pin the footsteps,
+        # whose curvature is only beta (1e-6): same minimiser.
+        hessian *= COST_SCALE
+        gradient *= COST_SCALE
+        return QpProblem(hessian, gradient, empty, np.zeros(0), np.vstack(blocks),
+                         np.concatenate(lower), np.concatenate(upper))
+
+    def split(self, z: np.ndarray, footstep_count: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(N, 2)`` jerks [m/s^3] and ``(F, 2)`` footstep positions [m] of a solution."""
+        n, f = self.pred.period_count, footstep_count
+        return z[: 2 * n].reshape(2, n).T, z[2 * n:].reshape(2, f).T

@@ -1,0 +1,196 @@
+"""Back ends of the velocity QP, each checked: ``daqp.solve`` (default), proxsuite, casadi.
+
+- ``daqp``: DAQP's stateless ``daqp.solve`` (dual active set) on the condensed problem; its exit
+  flag must be 1 (``SOLVED``).
+- ``proxsuite``: a fresh ``proxsuite.proxqp.dense.QP`` on the same problem; status ``PROXQP_SOLVED``.
+- ``casadi``: an independent formulation written from the cycle data alone (states at the MPC
+  samples, jerks and footsteps as variables, the cart-table at the MPC period as equality
+  constraints, the ZMP at each key sample from the state of its period), handed to
+  ``casadi.qpsol``. It cross-checks the condensation, footstep variables included.
+
+Every solution also passes :func:`mpcwalk.com.qp.solution.check_solution` (constraint violation,
+dual residual where the multipliers are known); a failure raises
+:class:`~mpcwalk.errors.NoSolutionFound` with the solver's status.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import NoSolutionFound
+from ..cart_table import CartTable
+from ..qp.condensed import QpProblem
+from ..qp.daqp_backend import daqp_status
+from ..qp.problem import Prediction
+from ..qp.solution import check_solution
+from .params import VelocityQpParameters
+from .problem import VelocityCycle
+
+
+@dataclass(frozen=True)
+class VelocitySolution:
+    """One solved cycle.
+
+    Attributes:
+        x: ``(2 N + 2 F,)`` decision variables ``(u_x, u_y, f_x, f_y)``.
+        status: Solver status of the kept solution.
+        solver: Back end name.
+        build_time: Time to describe and build the QP [s].
+        solve_time: Time in the solver and the check [s].
+        iterations: Solver iterations (0 when unknown).
+        active_rows: Inequality rows active at the solution (nonzero multiplier, or within
+            1e-9 m of their bound when the multipliers are unknown).
+        row_count: Number of inequality rows.
+        primal_residual: Largest constraint violation [m].
+        dual_residual: Relative dual residual (0 when the multipliers are unknown).
+    """
+
+    x: np.ndarray
+    status: str
+    solver: str
+    build_time: float = 0.0
+    solve_time: float = 0.0
+    iterations: int = 0
+    active_rows: int = 0
+    row_count: int = 0
+    primal_residual: float = 0.0
+    dual_residual: float = 0.0
+
+
+def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None = None
+               ) -> VelocitySolution:
+    """Solve with ``daqp.solve`` (stateless) and check the result."""
+    import daqp
+
+    start = time.perf_counter()
+    rows = np.ascontiguousarray(problem.C)
+    sense = np.zeros(len(problem.u), dtype=np.int32)
+    x, _, exitflag, info = daqp.solve(np.ascontiguousarray(problem.H), np.array(problem.g), rows,
+                                      np.array(problem.u), np.array(problem.l), sense,
+                                      primal_tol=1e-10)
+    status = daqp_status(exitflag)
+    z = np.asarray(info["lam"], dtype=float)
+    x = np.asarray(x, dtype=float)
+    ok, primal, dual, reason = check_solution(problem, x, np.zeros(0), z, qp.residual_tolerance)
+    if exitflag != 1 or not ok:
+        raise NoSolutionFound(status, cycle, problem, reason or f"daqp exit flag {exitflag}")
+    return VelocitySolution(x, status, "daqp", 0.0, time.perf_counter() - start,
+                            int(info["iterations"]), int(np.count_nonzero(z)), len(z), primal, dual)
+
+
+def solve_proxsuite(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None = None
+                    ) -> VelocitySolution:
+    """Solve with a fresh ``proxsuite.proxqp.dense.QP`` (no warm start) and check the result."""
+    from proxsuite import proxqp
+
+    start = time.perf_counter()
+    solver = proxqp.dense.QP(problem.H.shape[0], 0, len(problem.u))
+    settings = solver.settings
+    settings.eps_abs, settings.eps_rel, settings.max_iter = 1e-10, 0.0, 10_000
+    settings.check_duality_gap, settings.eps_duality_gap_abs = True, 1e-10
+    settings.eps_duality_gap_rel = 0.0
+    # proxsuite's default 1e-4 declares feasible walking QPs infeasible (see QpParameters).
+    settings.eps_primal_inf = settings.eps_dual_inf = 1e-8
+    settings.verbose = False
+    solver.init(problem.H, problem.g, None, None, problem.C, problem.l, problem.u)
+    solver.solve()
+    results = solver.results
+    status = results.info.status.name
+    x, z = np.array(results.x), np.array(results.z)
+    ok, primal, dual, reason = check_solution(problem, x, np.zeros(0), z, qp.residual_tolerance)
+    if status != "PROXQP_SOLVED" or not ok:
+        raise NoSolutionFound(status, cycle, problem, reason or "proxsuite did not converge")
+    active = int(np.count_nonzero(np.abs(z) > 1e-9))
+    return VelocitySolution(x, status, "proxsuite", 0.0, time.perf_counter() - start,
+                            int(results.info.iter), active, len(z), primal, dual)
+
+
+def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameters, window: int,
+                 plugin: str = "qpoases", index: int | None = None) -> VelocitySolution:
+    """The same QP written afresh in casadi from ``cycle`` (multiple shooting), solved by ``qpsol``.
+
+    Args:
+        cycle: The cycle data.
+        pred: The prediction (only its model, period and horizon are read).
+        qp: Weights.
+        window: Samples of the mean-velocity window.
+        plugin: casadi QP plugin.
+        index: Cycle index, for errors.
+
+    Returns:
+        The solution with ``x`` in the condensed layout ``(u_x, u_y, f_x, f_y)``.
+    """
+    import casadi as ca
+
+    start = time.perf_counter()
+    m, n, f = pred.samples_per_period, pred.period_count, cycle.footstep_count
+    base = pred.model
+    coarse = CartTable(base.sampling_period * m, base.com_height, base.gravity)
+    a, b, c = coarse.state_matrix, coarse.input_matrix.reshape(3, 1), base.output_matrix.reshape(1, 3)
+    opti = ca.Opti("conic")
+    states = [opti.variable(3, 2) for _ in range(n + 1)]
+    jerks = opti.variable(n, 2)
+    feet = opti.variable(max(f, 1), 2)
+    opti.subject_to(states[0] == ca.DM(cycle.com_state))
+    for i in range(n):
+        opti.subject_to(states[i + 1] == ca.mtimes(ca.DM(a), states[i]) + ca.mtimes(ca.DM(b), jerks[i, :]))
+    cost = qp.jerk_weight / 2 * ca.sumsqr(jerks)
+    instant, mean = qp.velocity_weight, qp.mean_velocity_weight
+    if cycle.stopping:
+        instant, mean = instant + mean, 0.0
+
+    for i in range(1, n + 1):
+        centre = ca.DM(cycle.centre_constant[i - 1]).T
+        for q in range(f):
+            centre = centre + float(cycle.centre_weights[i - 1, q]) * feet[q, :]
+        cost += qp.zmp_centering_weight / 2 * ca.sumsqr(ca.mtimes(ca.DM(c), states[i]) - centre)
+        cost += instant / 2 * ca.sumsqr(states[i][1, :] - ca.DM(cycle.velocity_reference[i - 1]).T)
+        if mean:
+            begin = i * m - window  # first sample of the window, relative to now
+            if begin >= 1:
+                if begin % m:
+                    raise ValueError("the mean-velocity window must be a whole number of periods")
+                origin = states[begin // m][0, :]
+            else:
+                origin = ca.DM(cycle.window_start_positions[i - 1]).T
+            average = (states[i][0, :] - origin) / (window * base.sampling_period)
+            cost += mean / 2 * ca.sumsqr(average - ca.DM(cycle.mean_velocity_reference[i - 1]).T)
+        opti.subject_to(opti.bounded(-cycle.acceleration_limit, states[i][2, :].T,
+                                     cycle.acceleration_limit))
+    for row, step in enumerate(cycle.zmp_steps):
+        period, within = (step - 1) // m, step - m * ((step - 1) // m)
+        inner = CartTable(within * base.sampling_period, base.com_height, base.gravity)
+        zmp = (ca.mtimes(ca.DM(base.output_matrix @ inner.state_matrix).T, states[period])
+               + float(base.output_matrix @ inner.input_matrix) * jerks[period, :])
+        normal = ca.DM(cycle.zmp_normals[row])
+        bound = float(cycle.zmp_offsets[row])
+        for q in range(f):
+            bound = bound + float(cycle.zmp_weights[row, q]) * ca.mtimes(feet[q, :], normal)
+        opti.subject_to(ca.mtimes(zmp, normal) <= bound)
+    for row, slot in enumerate(cycle.kinematic_slot):
+        displacement = feet[slot, :]
+        if cycle.kinematic_previous[row] >= 0:
+            displacement = displacement - feet[cycle.kinematic_previous[row], :]
+        opti.subject_to(ca.mtimes(displacement, ca.DM(cycle.kinematic_normals[row]))
+                        <= float(cycle.kinematic_offsets[row]))
+    if f == 0:
+        opti.subject_to(feet == 0)
+    opti.minimize(cost)
+    options = {"error_on_fail": False}
+    if plugin == "qpoases":
+        options.update({"printLevel": "none", "terminationTolerance": 1e-12})
+    opti.solver(plugin, options)
+    build_time = time.perf_counter() - start
+    solution = opti.solve()
+    stats = solution.stats()
+    status = f"CASADI_{stats.get('return_status', 'unknown')}"
+    if not stats.get("success", False):
+        raise NoSolutionFound(status, index, None, f"casadi-{plugin} failed")
+    u = np.asarray(solution.value(jerks)).reshape(n, 2)
+    footsteps = np.asarray(solution.value(feet)).reshape(-1, 2)[:f]
+    x = np.concatenate([u[:, 0], u[:, 1], footsteps[:, 0], footsteps[:, 1]])
+    return VelocitySolution(x, status, f"casadi-{plugin}", build_time,
+                            time.perf_counter() - start - build_time)

@@ -1,0 +1,369 @@
+"""The velocity-driven walker: the QP chooses the footsteps (Herdt et al. 2010), cycle by cycle.
+
+:class:`VelocityWalker` starts standing. ``set_velocity(vx, vy, wz)`` (robot frame, the seed
+descendant's ``:setVelReference``) may be called before any cycle; ``advance()`` runs one MPC
+period: it decides the timing, fixes the yaws of the next footsteps from the yaw-rate command,
+builds and solves the QP (:mod:`~mpcwalk.com.velocity.problem`), applies the first jerk for one
+period (integrated exactly at every sample) and fixes a footstep whose swing begins.
+
+- **Start.** The first non-zero command schedules the first ZMP shift ``start_delay`` later (at
+  the earliest at the end of the initial phase), so that the horizon sees it coming; the first
+  support is the right foot when the command goes left (``vy > 0``, or ``vy = 0`` and
+  ``wz > 0``), the left foot otherwise. A zero command before that shift cancels it.
+- **Headings.** The heading reference integrates ``wz``; the footstep landing at time ``t`` gets
+  the heading at ``t``, within ``max_turn`` of the previous support's yaw; the velocity reference
+  at a sample is the command rotated by the heading predicted there.
+- **Stop.** A zero command while walking brings the feet side by side: the next footstep not
+  yet lifted lands at ``(0, +-feet_spacing, 0)`` in the frame of the last support (the
+  seed's ``:lastsupport``); then the ZMP shifts to the middle and the CoM comes to rest. The
+  walk is over once that last swing has begun: a walker does not restart (start a new one).
+
+:meth:`VelocityWalker.trajectory` gives the usual :class:`~mpcwalk.trajectory.WalkTrajectory`
+(feet and support labels from :func:`~mpcwalk.steps.reference.zmp_reference` of the chosen
+:attr:`~VelocityWalker.plan`, so whole body, plots and the simulator take it unchanged; its ZMP
+reference is the centring reference the QP tracked).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ...errors import CommandError, ParameterError
+from ...params import WalkingParameters, samples_in
+from ...steps.footsteps import Footstep, FootstepPlan, Side, standing_feet
+from ...steps.reference import zmp_reference
+from ...trajectory import WalkTrajectory
+from ..online import truncate_reference
+from ..qp.params import QpParameters
+from ..qp.problem import prediction
+from ..qp.sampling import KeySampler
+from .command import allowed_command
+from .horizon import FootRef, HorizonPlan, Timing
+from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
+from .problem import VelocityCycle, VelocityQp, describe_cycle
+from .solvers import VelocitySolution, solve_casadi, solve_daqp, solve_proxsuite
+
+
+class VelocityWalker:
+    """Walks after a velocity command; the QP places the footsteps.
+
+    Args:
+        params: Walking parameters (default: 0.7 s single, 0.1 s double support); every phase
+            time must be a whole number of MPC periods.
+        qp: QP settings (weights, period, horizon, solver, command policy).
+        region: Kinematic region of the footsteps (:class:`KinematicRegion` default).
+        standing: ``(left, right)`` standing feet (side by side at the origin by default).
+
+    Raises:
+        ParameterError: If a phase time is not a whole number of MPC periods, or the region
+            lets the soles overlap or does not contain the side-by-side stance.
+    """
+
+    name = "velocity-qp"
+
+    def __init__(self, params: WalkingParameters | None = None, qp: VelocityQpParameters | None = None,
+                 region: KinematicRegion | None = None,
+                 standing: tuple[Footstep, Footstep] | None = None):
+        self.params = params = params or velocity_walking_parameters()
+        self.qp = qp = qp or VelocityQpParameters()
+        self.region = region = region or KinematicRegion()
+        period = params.sampling_period
+        self.m = samples_in("period", qp.period, period, minimum=1)
+        self.n = samples_in("horizon_time", qp.horizon_time, qp.period, minimum=1)
+        for name, value in (("double_support_time", params.double_support_time),
+                            ("single_support_time", params.single_support_time),
+                            ("initial_phase_time", params.initial_time)):
+            samples_in(name, value, qp.period, minimum=1)
+        region.check_soles(params)
+        low, high = region.lateral_interval(0.0)
+        if not low - 1e-12 <= params.feet_spacing <= high + 1e-12:
+            raise ParameterError("feet_spacing", params.feet_spacing,
+                                 f"within the kinematic region's lateral offsets at dx = 0 "
+                                 f"({low:.3g} .. {high:.3g} m), so that the feet can stop side by side")
+        self.double = params.samples("double_support_time")
+        self.single = params.samples("single_support_time")
+        self.pred = prediction(period, self.m, self.n, params.com_height, params.gravity)
+        sampling = QpParameters(period=qp.period, horizon_time=qp.horizon_time,
+                                points_per_period=qp.points_per_period,
+                                max_com_acceleration=qp.max_com_acceleration)
+        self.sampler = KeySampler(sampling, self.m, self.n, period)
+        self.window = qp.mean_velocity_steps * (self.double + self.single)
+        self.builder = VelocityQp(self.pred, qp, self.window)
+        self.standing = standing or standing_feet(feet_spacing=params.feet_spacing)
+        left, right = self.standing
+        self.sample = 0
+        self.com_state = np.zeros((3, 2))
+        self.com_state[0] = 0.5 * (left.position + right.position)
+        self.heading = 0.5 * (left.yaw + right.yaw)
+        self.command = VelocityCommand()
+        self.start: int | None = None
+        self.supports: list[Footstep] = []
+        self.final: int | None = None
+        self._states: list[np.ndarray] = []
+        self._jerks: list[np.ndarray] = []
+        self._centres: list[np.ndarray] = []
+        self._positions: list[np.ndarray] = []  # CoM position of every sample walked
+        self._references: list[np.ndarray] = []  # instantaneous velocity reference of every sample
+        self._cycles: list[dict[str, Any]] = []
+
+    # ----------------------------------------------------------------------------- commands
+    @property
+    def step_time(self) -> float:
+        """Double plus single support [s]."""
+        return self.params.step_time
+
+    @property
+    def time(self) -> float:
+        """Time of the next sample [s]."""
+        return self.sample * self.params.sampling_period
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the last step has begun: the walk ends standing."""
+        return self.final is not None
+
+    def set_velocity(self, vx: float, vy: float = 0.0, wz: float = 0.0) -> VelocityCommand:
+        """Command the walking velocity from the next cycle on (robot frame).
+
+        Args:
+            vx: Forward velocity [m/s].
+            vy: Lateral velocity, to the left [m/s].
+            wz: Yaw rate [rad/s].
+
+        Returns:
+            The command in force (clamped with ``on_infeasible_command='clamp'``).
+
+        Raises:
+            VelocityCommandError: If the region does not allow it and the policy is ``'error'``.
+            CommandError: For a non-zero command once the walk is stopping.
+        """
+        command = allowed_command(VelocityCommand(vx, vy, wz), self.region, self.step_time,
+                                  self.qp.on_infeasible_command)
+        if self.stopped and not command.is_zero:
+            raise CommandError(":setVelReference", f"the walk is stopping (its last step began "
+                               f"before t = {self.time:.3f} s); a stopped walker does not restart: "
+                               "start a new VelocityWalker from its final feet")
+        self.command = command
+        return command
+
+    # ----------------------------------------------------------------------------- planning
+    def _update_start(self) -> None:
+        k, command = self.sample, self.command
+        if self.start is None and not command.is_zero and not self.stopped:
+            delay = math.ceil(self.qp.start_delay / self.qp.period - 1e-9) * self.m
+            self.start = max(self.params.samples("initial_phase_time"), k + delay)
+            goes_left = command.vy > 1e-9 or (abs(command.vy) <= 1e-9 and command.wz > 1e-9)
+            left, right = self.standing
+            self.supports = [right if goes_left else left]
+        elif self.start is not None and k < self.start and command.is_zero:
+            self.start, self.supports = None, []
+
+    def _heading_at(self, sample: int) -> float:
+        if self.start is None or self.stopped or self.command.is_zero:
+            return self.heading
+        elapsed = max(0, sample - max(self.sample, self.start))
+        return self.heading + self.command.wz * elapsed * self.params.sampling_period
+
+    def horizon(self) -> tuple[HorizonPlan, np.ndarray]:
+        """The supports of the current cycle's horizon and the ``(N, 2)`` velocity reference [m/s]."""
+        self._update_start()
+        k, fine, step = self.sample, self.m * self.n, self.double + self.single
+        feet = [FootRef.known(s) for s in self.supports]
+        final = self.final
+        stopping = self.start is not None and self.command.is_zero and final is None
+        if stopping:
+            count, last = len(self.supports), self.supports[-1]
+            if (count >= 2 and _side_by_side(last, self.supports[-2], self.params.feet_spacing)
+                    and k <= self.start + (count - 1) * step):
+                final = count - 1
+            else:
+                other = last.side.other
+                feet.append(FootRef.known(last.relative(0.0, other.sign * self.params.feet_spacing,
+                                                        0.0, other)))
+                final = count
+        elif self.start is not None and final is None:
+            timing = Timing(self.double, self.single, self.start, None)
+            index = len(feet)
+            while timing.double_start(index) + self.double <= k + fine:
+                previous = feet[index - 1]
+                wanted = self._heading_at(timing.double_start(index))
+                yaw = previous.yaw + float(np.clip(math.remainder(wanted - previous.yaw, 2 * math.pi),
+                                                   -self.region.max_turn, self.region.max_turn))
+                feet.append(FootRef(previous.side.other, yaw, None, index - len(self.supports)))
+                index += 1
+        timing = Timing(self.double, self.single, self.start, final)
+        plan = HorizonPlan(feet, timing, self.standing, self.params)
+        walking = self.start is not None and not stopping and final is None
+        return plan, self._instant_reference(np.arange(k, k + (self.n + 1) * self.m), walking)
+
+    def _instant_reference(self, samples: np.ndarray, walking: bool) -> np.ndarray:
+        """``(len(samples), 2)`` velocity reference [m/s] at future samples, history at past ones."""
+        samples = np.asarray(samples)
+        reference = np.zeros((len(samples), 2))
+        past = (samples >= 0) & (samples < self.sample)
+        if past.any():
+            reference[past] = np.asarray(self._references)[samples[past]]
+        if walking:
+            future = samples >= max(self.sample, self.start)
+            elapsed = samples[future] - max(self.sample, self.start)
+            heading = self.heading + self.command.wz * elapsed * self.params.sampling_period
+            cos, sin = np.cos(heading), np.sin(heading)
+            vx, vy = self.command.vx, self.command.vy
+            reference[future] = np.column_stack([cos * vx - sin * vy, sin * vx + cos * vy])
+        return reference
+
+    def _windows(self, walking: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Mean velocity reference and known window-start positions at the MPC samples."""
+        k, m, window = self.sample, self.m, self.window
+        ends = k + m * np.arange(1, self.n + 1)
+        inside = np.arange(m, window + 1, m)
+        samples = (ends[:, None] - window + inside[None, :]).ravel()
+        mean = self._instant_reference(samples, walking).reshape(self.n, len(inside), 2).mean(axis=1)
+        positions = np.full((self.n, 2), np.nan)
+        for row, start in enumerate(ends - window):
+            if start == k:
+                positions[row] = self.com_state[0]
+            elif start < k:
+                positions[row] = self._positions[max(start, 0)] if self._positions else self.com_state[0]
+        return mean, positions
+
+    def describe(self) -> tuple[HorizonPlan, VelocityCycle]:
+        """The horizon and the data of the current cycle's QP (nothing is advanced)."""
+        plan, reference = self.horizon()
+        walking = self._walking(plan)
+        mean, positions = self._windows(walking)
+        self._current_reference = reference[: self.m]
+        cycle = describe_cycle(plan, self.sample, self.com_state, reference[self.m:: self.m],
+                               self.sampler, self.region, self.qp, mean, positions,
+                               stopping=not walking)
+        return plan, cycle
+
+    def _walking(self, plan: HorizonPlan) -> bool:
+        return self.start is not None and plan.timing.final is None
+
+    def solve(self, cycle: VelocityCycle, solver: str | None = None) -> VelocitySolution:
+        """Solve one cycle's QP with ``solver`` (the configured one if None)."""
+        solver = solver or self.qp.solver
+        start = time.perf_counter()
+        index = len(self._cycles)
+        if solver == "casadi":
+            return solve_casadi(cycle, self.pred, self.qp, self.window, index=index)
+        problem = self.builder.build(cycle)
+        build = time.perf_counter() - start
+        solve = solve_daqp if solver == "daqp" else solve_proxsuite
+        return replace(solve(problem, self.qp, index), build_time=build)
+
+    # ----------------------------------------------------------------------------- cycles
+    def advance(self, cycles: int = 1) -> None:
+        """Run ``cycles`` MPC periods.
+
+        Raises:
+            NoSolutionFound: If a cycle's QP has no solution (with the solver's status).
+        """
+        for _ in range(cycles):
+            started = time.perf_counter()
+            plan, cycle = self.describe()
+            describe_time = time.perf_counter() - started
+            solution = self.solve(cycle)
+            jerks, footsteps = self.builder.split(solution.x, cycle.footstep_count)
+            self._apply(plan, jerks[0], footsteps)
+            self._cycles.append({
+                "cycle_time": time.perf_counter() - started,
+                "build_time": describe_time + solution.build_time, "solve_time": solution.solve_time,
+                "status": solution.status, "iterations": solution.iterations,
+                "active_rows": solution.active_rows, "rows": solution.row_count,
+                "footstep_variables": cycle.footstep_count,
+                "command": (self.command.vx, self.command.vy, self.command.wz)})
+
+    def _apply(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
+        k, m, pred = self.sample, self.m, self.pred
+        fine = (np.einsum("jab,bd->jad", pred.state_from_state[:m], self.com_state)
+                + pred.state_from_input[:m, :, 0, None] * jerk)
+        states = np.concatenate([self.com_state[None], fine[:-1]])
+        self._states.append(states)
+        self._positions.extend(states[:, 0, :])
+        self._references.extend(self._current_reference)
+        self._jerks.append(np.repeat(jerk[None], m, axis=0))
+        for sample in range(k, k + m):
+            constant, weights = plan.centre(sample)
+            self._centres.append(constant + weights @ footsteps if len(weights) else constant)
+        timing = plan.timing
+        if plan.timing.final is not None and self.final is None:
+            final = timing.final
+            if final == len(self.supports) and timing.swing_start(final) < k + m:
+                last = plan.feet[final]
+                self.supports.append(Footstep(*last.position, last.yaw, last.side))
+                self.final = final
+            elif final == len(self.supports) - 1 and timing.double_start(final) < k + m:
+                self.final = final
+        for index, foot in enumerate(plan.feet):
+            if foot.slot is not None and timing.swing_start(index) < k + m:
+                x, y = footsteps[foot.slot]
+                self.supports.append(Footstep(float(x), float(y), foot.yaw, foot.side))
+        self.heading = self._heading_at(k + m)
+        self.com_state = fine[-1]
+        self.sample = k + m
+
+    def advance_to(self, time_s: float) -> None:
+        """Run cycles until the walk reaches ``time_s`` [s]."""
+        target = int(math.ceil(time_s / self.params.sampling_period - 1e-9))
+        while self.sample < target:
+            self.advance()
+
+    # ----------------------------------------------------------------------------- results
+    @property
+    def plan(self) -> FootstepPlan:
+        """The footsteps chosen so far (the standing left foot alone before the walk starts)."""
+        left, right = self.standing
+        return FootstepPlan(left, right, tuple(self.supports) or (left,))
+
+    def trajectory(self) -> WalkTrajectory:
+        """The samples walked so far as a :class:`~mpcwalk.trajectory.WalkTrajectory`.
+
+        ``diagnostics`` holds per cycle ``cycle_times``, ``build_times``, ``solve_times`` [s],
+        ``statuses``, ``iterations``, ``active_rows``, ``rows``, ``footstep_variables`` and
+        ``commands``, and the settings.
+        """
+        count, period = self.sample, self.params.sampling_period
+        if count == 0:
+            raise CommandError("trajectory", "no cycle has run yet: call advance() first")
+        step = self.double + self.single
+        if self.start is None:
+            initial = max(count * period, self.params.preview_time)
+        else:
+            initial = self.start * period
+        final = period
+        if self.final is not None:
+            final = max(1, count - (self.start + self.final * step + self.double)) * period
+        params = replace(self.params, initial_phase_time=initial, final_phase_time=final)
+        reference = zmp_reference(self.plan, params)
+        reference = truncate_reference(reference, count)
+        reference = replace(reference, zmp=np.array(self._centres[:count]))
+        cycles = self._cycles
+        names = {"cycle_time": "cycle_times", "build_time": "build_times", "solve_time": "solve_times",
+                 "iterations": "iterations", "active_rows": "active_rows", "rows": "rows",
+                 "footstep_variables": "footstep_variables"}
+        diagnostics: dict[str, Any] = {plural: np.array([c[key] for c in cycles])
+                                       for key, plural in names.items()}
+        diagnostics["statuses"] = [c["status"] for c in cycles]
+        diagnostics["commands"] = np.array([c["command"] for c in cycles])
+        diagnostics.update({"cycle_samples": np.arange(len(cycles)) * self.m,
+                            "samples_per_cycle": self.m, "solver": self.qp.solver,
+                            "period": self.qp.period, "horizon_time": self.qp.horizon_time,
+                            "weights": {"velocity": self.qp.velocity_weight,
+                                        "zmp_centering": self.qp.zmp_centering_weight,
+                                        "jerk": self.qp.jerk_weight},
+                            "plan": self.plan})
+        return WalkTrajectory.from_states(reference, np.concatenate(self._states),
+                                          np.concatenate(self._jerks), self.name, diagnostics)
+
+
+def _side_by_side(step: Footstep, other: Footstep, spacing: float) -> bool:
+    dx, dy, dyaw = step.in_frame_of(other)
+    return abs(dx) < 1e-9 and abs(abs(dy) - spacing) < 1e-9 and abs(dyaw) < 1e-9 and (
+        (dy > 0) == (step.side is Side.LEFT))

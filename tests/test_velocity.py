@@ -1,0 +1,244 @@
+"""Velocity-driven walking (Herdt 2010): footsteps chosen by the QP, checked independently.
+
+Every figure is recomputed here from the trajectory and the chosen footsteps alone: step
+boundaries from :func:`build_schedule` of the chosen plan, support polygons from the feet poses
+and support labels of each sample (hull by scipy), kinematic regions by matplotlib's point-in-
+polygon test, states by an explicit cart-table rollout of the applied jerks.
+"""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from matplotlib.path import Path as PolygonPath
+from scipy.spatial import ConvexHull
+
+from mpcwalk.com.cart_table import CartTable, rollout
+from mpcwalk.com.velocity import (
+    KinematicRegion,
+    VelocityQpParameters,
+    VelocityWalker,
+    parse_velocity_schedule,
+    walk_velocity,
+)
+from mpcwalk.com.velocity.solvers import solve_casadi, solve_daqp, solve_proxsuite
+from mpcwalk.errors import CommandError, ParameterError, VelocityClampedWarning, VelocityCommandError
+from mpcwalk.steps.footsteps import Side, check_feasibility
+from mpcwalk.steps.schedule import PhaseKind
+
+
+@pytest.fixture(scope="module")
+def walks():
+    """The walks of the acceptance tests, run once."""
+    return {
+        "forward": walk_velocity((0.2, 0.0, 0.0), 12.0),
+        "lateral": walk_velocity((0.0, 0.1, 0.0), 16.0),
+        "turning": walk_velocity((0.2, 0.0, 0.2), 12.0),
+    }
+
+
+def step_starts(trajectory):
+    """First sample of every double support that shifts the ZMP onto a new support."""
+    labels = trajectory.support
+    starts = [k for k in range(1, len(labels)) if labels[k] == "double" and labels[k - 1] != "double"]
+    return np.array(starts)
+
+
+def whole_step_velocity(trajectory, skip=2):
+    """Mean CoM velocity over the whole steps after the first ``skip`` [m/s]."""
+    starts = step_starts(trajectory)
+    first, last = starts[skip], starts[-1]
+    if (len(starts) - 1 - skip) % 2:  # whole gait cycles: as many left as right supports
+        last = starts[-2]
+    period = trajectory.params.sampling_period
+    displacement = trajectory.com_position[last, :2] - trajectory.com_position[first, :2]
+    return displacement / ((last - first) * period)
+
+
+def test_forward_velocity_within_two_percent(walks):
+    trajectory, _ = walks["forward"]
+    velocity = whole_step_velocity(trajectory)
+    assert abs(velocity[0] - 0.2) <= 0.02 * 0.2
+    assert abs(velocity[1]) <= 0.02 * 0.2
+
+
+def test_lateral_velocity_within_five_percent(walks):
+    trajectory, _ = walks["lateral"]
+    velocity = whole_step_velocity(trajectory)
+    assert abs(velocity[1] - 0.1) <= 0.05 * 0.1
+    assert abs(velocity[0]) <= 0.05 * 0.1
+
+
+def test_turning_heading_rate_within_five_percent(walks):
+    trajectory, plan = walks["turning"]
+    step_time = trajectory.params.step_time
+    yaws = np.unwrap([step.yaw for step in plan.supports])
+    feet_rate = (yaws[-1] - yaws[2]) / ((len(yaws) - 3) * step_time)
+    assert feet_rate == pytest.approx(0.2, rel=0.05)
+    # The CoM's direction of travel over each gait cycle (two steps: the sway cancels).
+    starts = step_starts(trajectory)[2:]
+    position = trajectory.com_position[:, :2]
+    directions = [np.arctan2(*(position[b] - position[a])[::-1]) for a, b in zip(starts, starts[2:])]
+    directions = np.unwrap(directions)
+    com_rate = (directions[-1] - directions[0]) / ((len(directions) - 1) * step_time)
+    assert com_rate == pytest.approx(0.2, rel=0.05)
+
+
+def support_polygon(trajectory, k):
+    """The support polygon of sample ``k`` from its feet poses and support label (scipy hull)."""
+    length, width = trajectory.params.foot_length, trajectory.params.foot_width
+    corners = []
+    for label, pose in (("left", trajectory.left_foot[k]), ("right", trajectory.right_foot[k])):
+        if trajectory.support[k] in ("double", label):
+            c, s = math.cos(pose[5]), math.sin(pose[5])
+            for dx, dy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+                corners.append(pose[:2] + [c * dx * length / 2 - s * dy * width / 2,
+                                           s * dx * length / 2 + c * dy * width / 2])
+    corners = np.array(corners)
+    return corners[ConvexHull(corners).vertices]
+
+
+def zmp_violation(trajectory):
+    """Largest distance [m] by which the ZMP leaves its support polygon, over every sample."""
+    worst = -np.inf
+    for k in range(trajectory.sample_count):
+        polygon = support_polygon(trajectory, k)
+        edges = np.roll(polygon, -1, axis=0) - polygon
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        worst = max(worst, float(np.max(normals @ trajectory.zmp[k] - np.sum(normals * polygon, axis=1))))
+    return worst
+
+
+@pytest.mark.parametrize("name", ["forward", "lateral", "turning"])
+def test_zmp_inside_support_polygon_every_sample(walks, name):
+    trajectory, _ = walks[name]
+    assert zmp_violation(trajectory) <= 1e-7
+
+
+@pytest.mark.parametrize("name", ["forward", "lateral", "turning"])
+def test_footsteps_alternate_stay_in_region_and_are_feasible(walks, name):
+    trajectory, plan = walks[name]
+    region = KinematicRegion()
+    sides = [step.side for step in plan.supports]
+    assert all(a is not b for a, b in zip(sides, sides[1:]))
+    for previous, step in zip(plan.supports, plan.supports[1:]):
+        dx, dy, dyaw = step.in_frame_of(previous)
+        vertices = np.array(region.left_step)
+        if step.side is Side.RIGHT:
+            dy = -dy
+        assert PolygonPath(vertices).contains_point((dx, dy), radius=1e-7) or np.min(
+            np.linalg.norm(vertices - [dx, dy], axis=1)) < 1e-7, (dx, dy)
+        assert abs(dyaw) <= region.max_turn + 1e-9
+    check_feasibility(plan, trajectory.params)
+
+
+def test_trajectory_is_the_rollout_of_its_jerks(walks):
+    trajectory, _ = walks["turning"]
+    model = CartTable(trajectory.params.sampling_period, trajectory.params.com_height)
+    start = np.zeros((3, 2))
+    start[0] = trajectory.com_position[0, :2]
+    states = rollout(model, start, trajectory.jerk[:-1])
+    assert np.abs(states[:, 0, :] - trajectory.com_position[:, :2]).max() < 1e-9
+    assert np.abs(states[:, 2, :] - trajectory.com_acceleration[:, :2]).max() < 1e-9
+
+
+def test_zero_command_stops_side_by_side_and_at_rest():
+    walker = VelocityWalker()
+    walker.set_velocity(0.2, 0.0, 0.1)
+    walker.advance_to(6.0)
+    walker.set_velocity(0.0, 0.0, 0.0)
+    walker.advance_to(10.0)
+    trajectory, plan = walker.trajectory(), walker.plan
+    left, right = plan.final_feet()
+    dx, dy, dyaw = right.in_frame_of(left)
+    assert abs(dx) < 1e-9 and abs(dyaw) < 1e-9
+    assert dy == pytest.approx(-trajectory.params.feet_spacing, abs=1e-9)
+    phases = [p for p in __import__("mpcwalk").build_schedule(plan, trajectory.params).phases]
+    last_landing = [p for p in phases if p.kind is PhaseKind.SINGLE][-1].end_sample
+    rest = last_landing + int(round(1.5 / trajectory.params.sampling_period))
+    speed = np.linalg.norm(trajectory.com_velocity[rest:, :2], axis=1)
+    assert speed.max() < 1e-3
+    assert zmp_violation(trajectory) <= 1e-7
+    with pytest.raises(CommandError, match="stopping"):
+        walker.set_velocity(0.1, 0.0, 0.0)
+
+
+def test_command_changed_online():
+    walker = VelocityWalker()
+    walker.set_velocity(0.2, 0.0, 0.0)
+    walker.advance_to(5.0)
+    change = walker.sample
+    walker.set_velocity(0.1, -0.05, -0.15)
+    walker.advance_to(10.0)
+    trajectory = walker.trajectory()
+    period = trajectory.params.sampling_period
+    assert zmp_violation(trajectory) <= 1e-7
+    acceleration = trajectory.com_acceleration[:, :2]
+    steps = np.abs(np.diff(acceleration, axis=0))
+    # The acceleration changes by the applied jerk times one sampling period, never more.
+    assert np.all(steps <= np.abs(trajectory.jerk[:-1]) * period + 1e-12)
+    before = np.abs(trajectory.jerk[:change]).max()
+    assert np.abs(trajectory.jerk[change: change + 40]).max() <= 2.0 * before
+    assert trajectory.diagnostics["commands"][-1] == pytest.approx([0.1, -0.05, -0.15])
+
+
+def test_one_cycle_proxsuite_daqp_and_casadi_agree():
+    walker = VelocityWalker()
+    walker.set_velocity(0.15, 0.05, 0.1)
+    walker.advance_to(4.5)
+    _, cycle = walker.describe()
+    assert cycle.footstep_count >= 1
+    problem = walker.builder.build(cycle)
+    daqp = solve_daqp(problem, walker.qp)
+    proxsuite = solve_proxsuite(problem, walker.qp)
+    casadi = solve_casadi(cycle, walker.pred, walker.qp, walker.window)
+    n = walker.n
+    for other in (proxsuite, casadi):
+        assert np.abs(other.x[2 * n:] - daqp.x[2 * n:]).max() < 1e-6  # footsteps [m]
+        assert np.abs(other.x[: 2 * n] - daqp.x[: 2 * n]).max() < 1e-6 * max(1.0, np.abs(daqp.x).max())
+    assert daqp.active_rows > 0
+
+
+def test_command_beyond_region_error_or_clamp():
+    walker = VelocityWalker()
+    with pytest.raises(VelocityCommandError, match="vx=1") as error:
+        walker.set_velocity(1.0, 0.0, 0.0)
+    assert error.value.component == "vx" and error.value.high == pytest.approx(0.75 * 0.3 / 0.8)
+    with pytest.raises(VelocityCommandError, match="wz"):
+        walker.set_velocity(0.0, 0.0, 2.0)
+    clamping = VelocityWalker(qp=VelocityQpParameters(on_infeasible_command="clamp"))
+    with pytest.warns(VelocityClampedWarning, match="vx=1"):
+        command = clamping.set_velocity(1.0, 0.0, 0.0)
+    assert command.vx == pytest.approx(0.75 * 0.3 / 0.8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", VelocityClampedWarning)
+        clamping.set_velocity(1.0, 0.0, 0.0)
+    clamping.advance_to(5.0)
+    for previous, step in zip(clamping.plan.supports, clamping.plan.supports[1:]):
+        assert step.in_frame_of(previous)[0] <= 0.3 + 1e-9
+
+
+def test_region_from_toml_and_bad_regions(tmp_path):
+    path = tmp_path / "robot.toml"
+    path.write_text('name = "x"\n[kinematic_region]\nleft_step = [[-0.1, 0.2], [0.2, 0.2], [0.2, 0.3], '
+                    '[-0.1, 0.3]]\nmax_turn = 0.2\n')
+    region = KinematicRegion.from_toml(path)
+    assert region.forward_range() == (-0.1, 0.2) and region.max_turn == 0.2
+    assert region.lateral_interval(0.0) == pytest.approx((0.2, 0.3))
+    (tmp_path / "none.toml").write_text('name = "y"\n')
+    assert KinematicRegion.from_toml(tmp_path / "none.toml") == KinematicRegion()
+    with pytest.raises(ParameterError, match="no crossing"):
+        KinematicRegion(left_step=((0, -0.1), (0.2, 0.2), (0, 0.3)))
+    with pytest.raises(ParameterError, match="overlap"):
+        VelocityWalker(region=KinematicRegion(left_step=((-0.1, 0.1), (0.2, 0.1), (0.2, 0.3), (-0.1, 0.3))))
+
+
+def test_velocity_schedule_file():
+    schedule = parse_velocity_schedule("# t vx vy wz\n0 0.2 0 0\n3.5 0 0.05 0.1  # turn\n")
+    assert schedule.at(1.0).vx == 0.2 and schedule.at(3.5).wz == 0.1
+    with pytest.raises(CommandError, match="line 2"):
+        parse_velocity_schedule("0 0 0 0\n1 2 3\n")
+    with pytest.raises(CommandError, match="increase"):
+        parse_velocity_schedule("0 0 0 0\n1 0 0 0\n1 0 0 0\n")
