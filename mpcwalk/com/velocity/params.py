@@ -1,8 +1,10 @@
 """Parameters of the velocity-driven walk: the command, the kinematic region and the QP settings.
 
-The kinematic region is the set of positions where the next footstep may land, expressed in the
-frame of the previous support foot. It is a convex polygon given for a LEFT foot landing next to a
-right support; a right foot landing next to a left support uses its mirror image (``y -> -y``).
+The kinematic region is the set of displacements from the previous support foot to the next
+footstep, expressed in the frame of the NEW footstep (the convention of
+:meth:`~mpcwalk.steps.footsteps.Footstep.in_frame_of` and of the feasibility checks). It is a
+convex polygon given for a LEFT foot landing next to a right support; a right foot landing next
+to a left support uses its mirror image (``y -> -y``).
 A robot's ``robot.toml`` may give it in a ``[kinematic_region]`` table::
 
     [kinematic_region]
@@ -38,7 +40,7 @@ DEFAULT_LEFT_STEP = ((-0.20, 0.18), (0.30, 0.18), (0.30, 0.30), (0.15, 0.40), (-
 
 @dataclass(frozen=True)
 class KinematicRegion:
-    """Where a footstep may land relative to the previous support foot.
+    """Where a footstep may land relative to the previous support foot (in the new foot's frame).
 
     Attributes:
         left_step: Vertices ``(x, y)`` [m] of the convex region of a left foot in the frame of the
@@ -212,6 +214,9 @@ class VelocityQpParameters:
         zmp_centering_weight: ``beta``, on the squared distance from the ZMP to the centre of
             its (variable) support [1/m^2].
         jerk_weight: ``gamma``, on the squared jerk [1/(m/s^3)^2].
+        stop_centering_weight: ``beta`` while standing or stopping, when the command is zero and
+            the velocity terms become one on the instantaneous velocity (reference 0): the ZMP,
+            hence the CoM, must come over the middle of the feet, where the robot can stand.
         period: MPC period [s] (the jerk is constant over it).
         horizon_time: Prediction horizon [s], a whole number of periods.
         points_per_period: Key samples per period at which the ZMP is constrained (see
@@ -234,6 +239,7 @@ class VelocityQpParameters:
     mean_velocity_steps: int = 2
     zmp_centering_weight: float = 1e-6
     jerk_weight: float = 1e-6
+    stop_centering_weight: float = 100.0
     period: float = 0.1
     horizon_time: float = 1.6
     points_per_period: int = 2
@@ -252,7 +258,7 @@ class VelocityQpParameters:
         if self.velocity_weight + self.mean_velocity_weight <= 0.0:
             raise ParameterError("velocity_weight", self.velocity_weight,
                                  "> 0, or mean_velocity_weight > 0: the command must enter the cost")
-        for name in ("zmp_centering_weight", "jerk_weight", "period",
+        for name in ("zmp_centering_weight", "jerk_weight", "stop_centering_weight", "period",
                      "horizon_time", "max_com_acceleration", "residual_tolerance"):
             if getattr(self, name) <= 0.0:
                 raise ParameterError(name, getattr(self, name), "must be > 0")

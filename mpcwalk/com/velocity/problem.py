@@ -16,8 +16,10 @@ subject to, at the key samples ``j`` of :class:`~mpcwalk.com.qp.sampling.KeySamp
 ``n_e^T p(k + j) <= d_e - \\delta_j + \\sum_q w_{j,q} n_e^T f_q`` (the rotated polygons of
 :class:`~mpcwalk.com.velocity.horizon.HorizonPlan`, shrunk by the interpolation bound
 ``\\delta_j``), ``|c''| <= a_max`` at the MPC samples, and for every variable footstep the
-kinematic region ``\\nu^T R(\\psi_{prev})^T (f_q - f_{prev}) <= \\delta`` in the frame of the
-previous support. ``theta_i`` is the predicted heading, ``R`` the rotation by it.
+kinematic region ``\\nu^T R(\\psi_q)^T (f_q - f_{prev}) <= \\delta``: the displacement from
+the previous support in the NEW foot's frame, as in
+:meth:`mpcwalk.steps.footsteps.Footstep.in_frame_of` (its yaw ``psi_q`` is known, so the rows
+stay linear). ``theta_i`` is the predicted heading, ``R`` the rotation by it.
 """
 
 from __future__ import annotations
@@ -119,7 +121,7 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
             continue
         previous = plan.feet[index - 1]
         local_normals, local_offsets = region.halfplanes(foot.side)
-        world = local_normals @ rotation_2d(previous.yaw).T
+        world = local_normals @ rotation_2d(foot.yaw).T  # displacement in the new foot's frame
         if previous.slot is None:
             local_offsets = local_offsets + world @ previous.position
         kinematic[0].append(world)
@@ -182,7 +184,9 @@ class VelocityQp:
         self.jerk_hessian = (alpha * self.velocity_input.T @ self.velocity_input
                              + qp.mean_velocity_weight * self.mean_input.T @ self.mean_input + base)
         self.stop_weight = alpha + qp.mean_velocity_weight
-        self.stop_hessian = self.stop_weight * self.velocity_input.T @ self.velocity_input + base
+        self.stop_centering = qp.stop_centering_weight
+        self.stop_hessian = (self.stop_weight * self.velocity_input.T @ self.velocity_input
+                             + self.stop_centering * self.zmp_input.T @ self.zmp_input + gamma * np.eye(n))
 
     def build(self, cycle: VelocityCycle) -> QpProblem:
         """``min 1/2 z^T H z + g^T z`` s.t. ``l <= C z <= u`` for ``z = (u_x, u_y, f_x, f_y)``."""
@@ -201,6 +205,7 @@ class VelocityQp:
         jerk_hessian = self.jerk_hessian
         if cycle.stopping:
             alpha, alpha_mean, jerk_hessian = self.stop_weight, 0.0, self.stop_hessian
+            beta = self.stop_centering
         for axis in (0, 1):
             u = slice(axis * n, (axis + 1) * n)
             p = slice(2 * n + axis * f, 2 * n + (axis + 1) * f)

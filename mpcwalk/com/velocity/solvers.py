@@ -138,15 +138,15 @@ def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameter
     for i in range(n):
         opti.subject_to(states[i + 1] == ca.mtimes(ca.DM(a), states[i]) + ca.mtimes(ca.DM(b), jerks[i, :]))
     cost = qp.jerk_weight / 2 * ca.sumsqr(jerks)
-    instant, mean = qp.velocity_weight, qp.mean_velocity_weight
+    instant, mean, centering = qp.velocity_weight, qp.mean_velocity_weight, qp.zmp_centering_weight
     if cycle.stopping:
-        instant, mean = instant + mean, 0.0
+        instant, mean, centering = instant + mean, 0.0, qp.stop_centering_weight
 
     for i in range(1, n + 1):
         centre = ca.DM(cycle.centre_constant[i - 1]).T
         for q in range(f):
             centre = centre + float(cycle.centre_weights[i - 1, q]) * feet[q, :]
-        cost += qp.zmp_centering_weight / 2 * ca.sumsqr(ca.mtimes(ca.DM(c), states[i]) - centre)
+        cost += centering / 2 * ca.sumsqr(ca.mtimes(ca.DM(c), states[i]) - centre)
         cost += instant / 2 * ca.sumsqr(states[i][1, :] - ca.DM(cycle.velocity_reference[i - 1]).T)
         if mean:
             begin = i * m - window  # first sample of the window, relative to now
