@@ -1,4 +1,4 @@
-"""Command line: mpcwalk walk, gains, compare, bench, push-study; one module per subcommand.
+"""Command line: mpcwalk walk, gains, compare, bench, sim, push-study; one module per subcommand.
 
 Each subcommand module is a thin layer over a library pipeline (:mod:`mpcwalk.com.pipeline`,
 :mod:`mpcwalk.bench`). Every command exits with status 2 and a one-line message on bad input,
@@ -13,11 +13,11 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import MpcwalkError, ParameterError
-from . import bench, compare, gains, push_study, walk
+from . import bench, compare, gains, push_study, sim, walk
 from .common import PARAMETER_FLAGS
 
 #: The subcommand modules, in the order of ``mpcwalk --help``.
-SUBCOMMANDS = (walk, gains, compare, bench, push_study)
+SUBCOMMANDS = (walk, gains, compare, bench, sim, push_study)
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -1,0 +1,91 @@
+"""``mpcwalk sim``: walk the robot in MuJoCo, closed loop or open loop, with pushes and model errors."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from ..com.pipeline import GENERATORS
+from .common import add_walk_arguments, check_output_flags, footstep_plan, qp_parameters, walking_parameters
+
+
+def add_parser(commands) -> None:
+    """Register ``sim``."""
+    sim = commands.add_parser("sim", help="walk the robot in MuJoCo (closed loop), with pushes")
+    add_walk_arguments(sim)
+    sim.add_argument("--generator", choices=GENERATORS, default="qp")
+    sim.add_argument("--robot", default="hrp2like", help="robot of robots/ (%(default)s)")
+    sim.add_argument("--push", action="append", default=[], metavar='"T FX FY DURATION"',
+                     help="force on the trunk from T [s] for DURATION [s], FX FY [N]; repeatable")
+    sim.add_argument("--trunk-mass-scale", type=float, default=1.0, metavar="S",
+                     help="simulated trunk mass and inertia times S (the planner does not know)")
+    sim.add_argument("--trunk-com-offset", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                     metavar=("DX", "DY", "DZ"), help="simulated trunk CoM shift [m], trunk frame")
+    sim.add_argument("--open-loop", action="store_true", help="replay the planned joint trajectory")
+    sim.add_argument("--stabilizer", choices=("dcm", "none"), help="stabilizer (default: none)")
+    sim.add_argument("--settle-time", type=float, help="time simulated after the walk [s] (1.0)")
+    sim.add_argument("--out", type=Path, help="record of the simulation (.npz)")
+    sim.add_argument("--summary-json", nargs="?", const="-", metavar="FILE",
+                     help="write the summary as JSON (stdout without FILE)")
+    sim.add_argument("--plot", type=Path, help="figure file (.png, .svg, .pdf)")
+    sim.add_argument("--html", type=Path, help="meshcat animation of the simulated motion (.html)")
+    sim.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sim.set_defaults(handler=command_sim)
+
+
+def command_sim(args: argparse.Namespace) -> int:
+    """``mpcwalk sim``."""
+    from ..sim import (  # noqa: PLC0415
+        Disturbances,
+        Push,
+        SimulationParameters,
+        StabilizerParameters,
+        simulate,
+    )
+    from ..sim.figure import plot_simulation, write_simulation_html  # noqa: PLC0415
+    from ..sim.loop import DEFAULT_QP_SOLVER  # noqa: PLC0415
+
+    check_output_flags(args, (".npz",))
+    disturbances = Disturbances(pushes=tuple(Push.parse(text) for text in args.push),
+                                trunk_mass_scale=args.trunk_mass_scale,
+                                trunk_com_offset=tuple(args.trunk_com_offset))
+    params = walking_parameters(args)
+    plan, params = footstep_plan(args, params)
+    qp = None
+    if args.generator == "qp":
+        qp = qp_parameters(args, params)
+        if args.solver is None:
+            qp = replace(qp, solver=DEFAULT_QP_SOLVER)
+    sim = SimulationParameters() if args.settle_time is None else \
+        SimulationParameters(settle_time=args.settle_time)
+    stabilizer = StabilizerParameters(kind=args.stabilizer) if args.stabilizer else None
+    result = simulate(plan, params, robot=args.robot, generator=args.generator, open_loop=args.open_loop,
+                      qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer,
+                      progress=not args.no_progress)
+    summary = dict(result.summary)
+    if args.out is not None:
+        summary["out"] = str(result.save_npz(args.out))
+    if args.plot is not None:
+        summary["plot"] = str(plot_simulation(result, args.plot))
+    if args.html is not None:
+        summary["html"] = str(write_simulation_html(result, args.html))
+    text = json.dumps(summary, indent=1)
+    if args.summary_json == "-":
+        print(text)
+    else:
+        if args.summary_json:
+            Path(args.summary_json).write_text(text + "\n")
+        fall = "upright" if summary["upright"] else f"FELL at t = {summary['fall_time']:.2f} s"
+        print(f"{summary['robot']} ({summary['generator']}): {fall}, max tilt "
+              f"{summary['max_tilt_deg']:.1f} deg, final CoM error {summary['com_error_final'] * 100:.2f} cm "
+              f"(max {summary['com_error_max'] * 100:.2f} cm), CoP margin min "
+              f"{summary['cop_margin_min'] * 100:.2f} cm, real-time factor {summary['real_time_factor']:.2f}")
+        if summary.get("controller_failure"):
+            print(f"controller failure: {summary['controller_failure']}", file=sys.stderr)
+        for key in ("out", "plot", "html"):
+            if key in summary:
+                print(f"wrote {summary[key]}")
+    return 0

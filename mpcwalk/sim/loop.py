@@ -1,0 +1,277 @@
+"""The closed loop: every control cycle, measure, replan the CoM, stabilize, track, actuate.
+
+Each control cycle ``k`` (the walk's sampling period, 5 ms by default):
+
+1. **Measure** (:mod:`mpcwalk.sim.measurement`): CoM position and velocity, CoP per foot.
+2. **Replan** the CoM from the measured state: the generator's state at sample ``k`` becomes
+   ``[c, c', c'']`` with the measured ``c, c'`` (minus the stabilizer's offset) and the
+   acceleration it had planned (the acceleration is not measured). The QP
+   (:class:`~mpcwalk.com.mpc.QpWalkingMpc`) solves from that initial state; preview control
+   (:class:`~mpcwalk.com.online.PreviewStreaming`) applies its law ``u = -Kx x + Ks sum e + sum F p``
+   to it, its summed ZMP error carried on.
+3. **Stabilize** (:mod:`mpcwalk.sim.stabilizer`): DCM feedback with the ZMP clamped in the support
+   polygon adds a CoM offset.
+4. **Track** (:mod:`mpcwalk.sim.tracking`): the whole-body IK reaches the planned feet and the CoM
+   target. The target is corrected by the filtered difference between the measured CoM and the
+   planner model's CoM of the measured configuration, so that a CoM the model gets wrong (a
+   heavier trunk) is still brought where the plan wants it.
+5. **Actuate** (:mod:`mpcwalk.sim.model`): servos towards the IK's configuration, ramped over the
+   cycle at the commanded velocity, plus the inverse-dynamics feedforward; physics steps.
+
+``open_loop=True`` replays the offline whole-body plan (:meth:`WholeBodyGenerator.solve` of the
+generator's trajectory, velocities and accelerations by central differences) through the same
+servos and feedforward.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from .. import optional as _optional
+from ..body.multibody import finite_difference_motion
+from ..body.robots import robot_description
+from ..body.wholebody import WholeBodyGenerator
+from ..body.wholebody_params import WholeBodyParameters
+from ..com.online import PreviewStreaming
+from ..com.pipeline import automatic_qp_parameters, make_generator
+from ..com.qp.params import QpParameters
+from ..errors import NoSolutionFound, ParameterError
+from ..params import WalkingParameters
+from ..steps.footsteps import FootstepPlan
+from ..steps.reference import zmp_reference
+from .measurement import DelayedMeasurements, measure
+from .model import build_model, mujoco_module
+from .params import ControlParameters, Disturbances, SimulationParameters
+from .recorder import Recorder
+from .result import SimulationResult
+from .setup import default_plan, robot_walking_parameters
+from .stabilizer import DcmStabilizer, StabilizerParameters
+from .tracking import InverseDynamics, WholeBodyTracker
+
+#: QP back end of the loop when no QP settings are given (daqp with a persistent model: the
+#: fastest here, see the README's performance section).
+DEFAULT_QP_SOLVER = "daqp-direct"
+
+#: CoM height, as a fraction of the start's, below which the robot has fallen.
+FALL_HEIGHT_RATIO = 0.6
+
+
+def weight_shares(support: str, zmp: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple[float, float]:
+    """Share of the weight on each foot ``(left, right)``.
+
+    In single support the stance foot takes it all; in double support the shares follow where the
+    ZMP lies on the segment from the right sole to the left one.
+    """
+    if support == "left":
+        return 1.0, 0.0
+    if support == "right":
+        return 0.0, 1.0
+    axis = left[:2] - right[:2]
+    share = float(np.clip((zmp - right[:2]) @ axis / max(axis @ axis, 1e-12), 0.0, 1.0))
+    return share, 1.0 - share
+
+
+class _Generator:
+    """The CoM generator fed with the measured state every cycle."""
+
+    def __init__(self, name: str, params: WalkingParameters, qp: QpParameters | None):
+        generator = make_generator(name, params, qp)
+        self.streaming = PreviewStreaming(generator) if name == "preview" else generator
+        if hasattr(self.streaming, "reset"):
+            self.streaming.reset()
+        self.name = name
+        self.ratio = params.zmp_to_com_ratio
+
+    def start(self, com_xy: np.ndarray) -> Any:
+        return self.streaming.initial_state(com_xy)
+
+    def cycle(self, state: Any, com_state: np.ndarray, reference: Any) -> tuple[Any, np.ndarray]:
+        """Replan from ``com_state`` ``(3, 2)`` at the sample of ``state``.
+
+        Returns:
+            The generator's state at the next sample and the ZMP of this one.
+        """
+        if self.name == "preview":
+            state = type(state)(com_state, state.error_sum, state.sample)
+        else:
+            state = type(state)(com_state, state.previous_jerk, state.sample, state.cycle)
+        output = self.streaming.cycle(state, reference)
+        states = output.com_states
+        following = states[1] if len(states) > 1 else output.state.com_state
+        zmp = com_state[0] - self.ratio * com_state[2]
+        if self.name == "preview":
+            return type(output.state)(following, output.state.error_sum, state.sample + 1), zmp
+        return type(output.state)(following, output.jerks[0].copy(), state.sample + 1,
+                                  state.cycle + 1), zmp
+
+
+def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None = None, *,
+             robot: str = "hrp2like", generator: str = "qp", open_loop: bool = False,
+             qp: QpParameters | None = None, sim: SimulationParameters | None = None,
+             disturbances: Disturbances | None = None,
+             stabilizer: StabilizerParameters | None = None, control: ControlParameters | None = None,
+             wholebody: WholeBodyParameters | None = None, progress: bool = False) -> SimulationResult:
+    """Walk a footstep plan in MuJoCo, closed loop (or open loop), with disturbances.
+
+    Args:
+        plan: Footsteps (None: the default walk, built with the robot's parameters).
+        params: Walking parameters; the CoM height, sole size and feet spacing are the robot's
+            (:func:`~mpcwalk.sim.setup.robot_walking_parameters`).
+        robot: Robot name (``hrp2like``, ``talos``, ``g1``).
+        generator: CoM generator, ``"qp"`` or ``"preview"``.
+        open_loop: Replay the offline whole-body plan instead of closing the loop.
+        qp: QP settings (None: :func:`~mpcwalk.com.pipeline.automatic_qp_parameters`).
+        sim: Physics, measurement and fall settings.
+        disturbances: Pushes and trunk model errors (simulator only).
+        stabilizer: Stabilizer settings (off by default).
+        control: Observer gain of the replanning and the CoM integral correction.
+        wholebody: Whole-body IK weights.
+        progress: Show a tqdm progress bar.
+
+    Returns:
+        The record and its summary (:class:`~mpcwalk.sim.result.SimulationResult`).
+    """
+    mujoco = mujoco_module()
+    pin = _optional.pinocchio()
+    sim = sim or SimulationParameters()
+    disturbances = disturbances or Disturbances()
+    stabilizer = stabilizer or StabilizerParameters()
+    control = control or ControlParameters()
+    description = robot_description(robot)
+    params = robot_walking_parameters(params, description)
+    plan = plan if plan is not None else default_plan(params)
+    reference = zmp_reference(plan, params)
+    check_generator(generator)
+    if generator == "qp" and qp is None:
+        qp = replace(automatic_qp_parameters(params)[0], solver=DEFAULT_QP_SOLVER)
+    planned = make_generator(generator, params, qp).run(reference)
+    body = WholeBodyGenerator(description, wholebody)
+    period = params.sampling_period
+    substeps = sim.substeps(period)
+    omega = math.sqrt(params.gravity / params.com_height)
+    model = build_model(description, body.joint_names, sim, disturbances)
+    data = mujoco.MjData(model.model)
+    count = reference.sample_count
+    cycles = count + int(round(sim.settle_time / period))
+    last = count - 1
+
+    if open_loop:
+        joints = body.solve(planned)
+        plan_v, plan_a = finite_difference_motion(body.model, joints.q, period)
+        q_command = joints.q[0]
+    else:
+        tracker = WholeBodyTracker(body, reference, period)
+        q_command = tracker.start(planned.com_position[0])
+        loop_generator = _Generator(generator, params, qp)
+        state = loop_generator.start(reference.zmp[0])
+        stab = DcmStabilizer(stabilizer, omega, period)
+        predicted = state.com_state.copy()
+        correction = np.zeros(2)
+        com_target = planned.com_position[0].copy()
+    inverse = InverseDynamics(body.model, (description.left_foot_frame, description.right_foot_frame))
+    data.qpos[:] = model.qpos_from_configuration(q_command)
+    mujoco.mj_forward(model.model, data)
+    readings = DelayedMeasurements(sim.measurement_delay, sim.measurement_noise_com,
+                                   sim.measurement_noise_velocity, sim.measurement_noise_cop, sim.seed)
+    recorder = Recorder(cycles, model, reference, planned)
+    start_height = float(data.subtree_com[model.root_body][2])
+    fall_time, failure = None, None
+    v_previous = np.zeros(body.model.nv)
+    kp, kv = model.servos.kp, model.servos.kv
+    dt = sim.timestep
+    joint_slice = slice(7, None)
+    ticks = range(cycles)
+    if progress:
+        from tqdm import tqdm  # noqa: PLC0415
+
+        ticks = tqdm(ticks, desc=f"sim {description.name} ({'open loop' if open_loop else generator})",
+                     unit="cycle")
+    wall_start = time.perf_counter()
+    for k in ticks:
+        t0 = time.perf_counter()
+        reading = measure(model, data)
+        recorder.state(k, data)
+        if fall_time is None and (reading.tilt > math.radians(sim.fall_tilt_deg)
+                                  or reading.com_in_world[2] < FALL_HEIGHT_RATIO * start_height):
+            fall_time = reading.time
+        if fall_time is not None and reading.time > fall_time + sim.stop_after_fall:
+            break
+        seen = readings(reading)
+        kr = min(k, last)
+        zmp_command = planned.zmp[kr]
+        if open_loop:
+            kn = min(k + 1, last)
+            q_next = joints.q[kn]
+            v_command, a_command = plan_v[kr], plan_a[kr]
+            com_target = planned.com_position[kr]
+        else:
+            offset = stab.offset
+            intended = predicted[:2] + offset  # CoM position and velocity meant for this sample
+            measured = np.array([seen.com_in_world[:2], seen.com_velocity_in_world[:2]])
+            error = measured - intended
+            if control.com_integral_time > 0.0:  # low-pass of the offset from command to real CoM
+                rate = min(1.0, period / control.com_integral_time)
+                correction += rate * ((measured[0] - com_target[:2]) - correction)
+            observed = predicted.copy()
+            observed[0] += control.position_feedback * error[0]
+            observed[1] += control.velocity_feedback * error[1]
+            if control.acceleration_feedback and np.all(np.isfinite(seen.cop_in_world)):
+                pendulum = omega**2 * (seen.com_in_world[:2] - seen.cop_in_world)
+                observed[2] += control.acceleration_feedback * (pendulum - predicted[2])
+            try:
+                state, zmp_plan = loop_generator.cycle(state, observed, reference)
+            except NoSolutionFound as error:
+                failure = f"t = {reading.time:.3f} s: {error}"
+                break
+            offset = stab.update(measured[0], measured[1], intended[0], intended[1], zmp_plan,
+                                 reference.polygon(kr))
+            zmp_command = stab.last_zmp_command
+            predicted = state.com_state.copy()
+            com_target = np.array([*(predicted[0] + offset[0] - correction), params.com_height])
+            t_generator = time.perf_counter()
+            try:
+                q_next = tracker.step(k + 1, com_target)
+            except RuntimeError as error:
+                failure = f"t = {reading.time:.3f} s: placo's IK failed: {error}"
+                break
+            v_command = pin.difference(body.model, q_command, q_next) / period
+            a_command = (v_command - v_previous) / period
+            v_previous = v_command
+        shares = weight_shares(reference.support[kr], planned.zmp[kr], reference.left_foot[kr],
+                               reference.right_foot[kr])
+        feedforward = inverse(q_command, v_command, a_command, shares)
+        t_ik = time.perf_counter()
+        joint_velocity = v_command[6:]
+        bias = (kv * joint_velocity + feedforward) / kp
+        force = np.zeros(3)
+        for push in disturbances.pushes:
+            if push.active(data.time + 0.5 * period):
+                force += [push.force_x, push.force_y, 0.0]
+        data.xfrc_applied[model.trunk_body, :3] = force
+        for step in range(1, substeps + 1):
+            data.ctrl[model.actuator_index] = q_command[joint_slice] + joint_velocity * (step * dt) + bias
+            mujoco.mj_step(model.model, data)
+        t_end = time.perf_counter()
+        t_split = t0 if open_loop else t_generator
+        recorder.add(k, reading, com_target, zmp_command, force,
+                     (t_split - t0, t_ik - t_split, t_end - t_ik, t_end - t0))
+        q_command = q_next
+    wall = time.perf_counter() - wall_start
+    if failure is not None and fall_time is None:
+        fall_time = float(data.time)
+    result = recorder.result(description.name, "open-loop" if open_loop else generator, fall_time,
+                             disturbances.impulse, wall)
+    result.summary["controller_failure"] = failure
+    return result
+
+
+def check_generator(name: str) -> None:
+    """Raise :class:`ParameterError` unless ``name`` is a CoM generator the loop runs."""
+    if name not in ("qp", "preview"):
+        raise ParameterError("generator", name, "qp or preview")
+

@@ -1,0 +1,183 @@
+"""Settings of a simulation and the disturbances the simulator applies (the planner never sees them).
+
+Every value here is a frozen dataclass of numbers, tuples and strings: it pickles, so a sweep can
+map simulations over Dask workers (:mod:`distributed`), each worker building its own MuJoCo model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import ParameterError
+from ..params import check_finite
+
+
+def _positive(name: str, value: float, allow_zero: bool = False) -> None:
+    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+        raise ParameterError(name, value, "a finite number >= 0" if allow_zero else "a finite number > 0")
+
+
+@dataclass(frozen=True)
+class Push:
+    """A horizontal force on the trunk, applied at the trunk body's CoM, world axes.
+
+    Attributes:
+        time: Start of the push [s] (simulation time, 0 at the start of the walk).
+        force_x: Force along the world x axis [N].
+        force_y: Force along the world y axis [N].
+        duration: How long the force lasts [s].
+    """
+
+    time: float
+    force_x: float
+    force_y: float
+    duration: float
+
+    def __post_init__(self) -> None:
+        check_finite(self)
+        _positive("push time", self.time, allow_zero=True)
+        _positive("push duration", self.duration)
+
+    @property
+    def impulse(self) -> float:
+        """Magnitude of the impulse ``|F| * duration`` [N s]."""
+        return math.hypot(self.force_x, self.force_y) * self.duration
+
+    def active(self, time: float) -> bool:
+        """Whether the push acts at ``time`` [s] (start included, end excluded)."""
+        return self.time <= time < self.time + self.duration
+
+    @classmethod
+    def parse(cls, text: str) -> Push:
+        """A push from ``"T FX FY DURATION"`` [s N N s] (the ``--push`` flag).
+
+        Raises:
+            ParameterError: Unless the text holds four numbers with T >= 0 and DURATION > 0.
+        """
+        try:
+            values = [float(token) for token in text.replace(",", " ").split()]
+        except ValueError:
+            values = []
+        if len(values) != 4:
+            raise ParameterError("push", text, '"T FX FY DURATION": four numbers [s N N s]')
+        return cls(*values)
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """What the simulator does that the planner does not know.
+
+    Attributes:
+        pushes: Forces on the trunk.
+        trunk_mass_scale: Factor on the trunk body's mass and inertia (1: nominal).
+        trunk_com_offset: Shift of the trunk body's CoM in the trunk frame [m].
+    """
+
+    pushes: tuple[Push, ...] = ()
+    trunk_mass_scale: float = 1.0
+    trunk_com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pushes", tuple(self.pushes))
+        object.__setattr__(self, "trunk_com_offset", tuple(float(v) for v in self.trunk_com_offset))
+        if len(self.trunk_com_offset) != 3:
+            raise ParameterError("trunk_com_offset", self.trunk_com_offset, "three numbers DX DY DZ [m]")
+        if not all(math.isfinite(v) for v in self.trunk_com_offset):
+            raise ParameterError("trunk_com_offset", self.trunk_com_offset, "finite numbers [m]")
+        _positive("trunk_mass_scale", self.trunk_mass_scale)
+        for push in self.pushes:
+            if not isinstance(push, Push):
+                raise ParameterError("pushes", push, "Push values")
+
+    @property
+    def impulse(self) -> float:
+        """Sum of the pushes' impulses [N s]."""
+        return float(sum(push.impulse for push in self.pushes))
+
+    @property
+    def changes_model(self) -> bool:
+        """Whether the simulated trunk differs from the planner's."""
+        return self.trunk_mass_scale != 1.0 or any(v != 0.0 for v in self.trunk_com_offset)
+
+
+@dataclass(frozen=True)
+class SimulationParameters:
+    """Physics, measurement and termination settings.
+
+    Attributes:
+        timestep: Physics step [s].
+        friction: Sliding friction coefficient between the soles and the ground.
+        settle_time: Time simulated after the walk's reference ends [s].
+        measurement_noise_com: Standard deviation of the measured CoM position [m].
+        measurement_noise_velocity: Standard deviation of the measured CoM velocity [m/s].
+        measurement_noise_cop: Standard deviation of the measured centre of pressure [m].
+        measurement_delay: Delay of the measurements, in control cycles.
+        fall_tilt_deg: Tilt of the root body from vertical beyond which the robot has fallen [deg].
+        stop_after_fall: Time simulated after a fall is detected [s].
+        seed: Seed of the measurement noise.
+    """
+
+    timestep: float = 0.0005
+    friction: float = 1.0
+    settle_time: float = 1.0
+    measurement_noise_com: float = 0.0
+    measurement_noise_velocity: float = 0.0
+    measurement_noise_cop: float = 0.0
+    measurement_delay: int = 0
+    fall_tilt_deg: float = 30.0
+    stop_after_fall: float = 0.3
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_finite(self)
+        _positive("timestep", self.timestep)
+        _positive("friction", self.friction)
+        for name in ("settle_time", "measurement_noise_com", "measurement_noise_velocity",
+                     "measurement_noise_cop", "stop_after_fall"):
+            _positive(name, getattr(self, name), allow_zero=True)
+        if int(self.measurement_delay) != self.measurement_delay or self.measurement_delay < 0:
+            raise ParameterError("measurement_delay", self.measurement_delay, "an integer >= 0 (cycles)")
+        if not 0.0 < self.fall_tilt_deg < 90.0:
+            raise ParameterError("fall_tilt_deg", self.fall_tilt_deg, "in (0, 90) deg")
+
+    def substeps(self, control_period: float) -> int:
+        """Physics steps per control cycle.
+
+        Raises:
+            ParameterError: Unless the control period is a whole number of physics steps.
+        """
+        count = round(control_period / self.timestep)
+        if count < 1 or abs(count * self.timestep - control_period) > 1e-9:
+            raise ParameterError("timestep", self.timestep,
+                                 f"a divisor of the control period {control_period:g} s")
+        return int(count)
+
+
+@dataclass(frozen=True)
+class ControlParameters:
+    r"""How the measured CoM enters the closed loop (:mod:`mpcwalk.sim.loop`).
+
+    The generator replans every cycle from its predicted state plus these gains times the
+    measured error (1: from the measured value itself).
+
+    Attributes:
+        position_feedback: Gain on the CoM position error, in ``[0, 1]``.
+        velocity_feedback: Gain on the CoM velocity error, in ``[0, 1]``.
+        acceleration_feedback: Gain on the CoM acceleration error, in ``[0, 1]``, the measured
+            acceleration being :math:`\omega^2 (c - p)` with the measured CoP :math:`p`.
+        com_integral_time: Time constant of the integral correction that makes the measured CoM
+            reach the intended one despite model errors and contact compliance [s] (0: off).
+    """
+
+    position_feedback: float = 0.0
+    velocity_feedback: float = 0.0
+    acceleration_feedback: float = 0.0
+    com_integral_time: float = 0.2
+
+    def __post_init__(self) -> None:
+        check_finite(self)
+        for name in ("position_feedback", "velocity_feedback", "acceleration_feedback"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ParameterError(name, getattr(self, name), "in [0, 1]")
+        _positive("com_integral_time", self.com_integral_time, allow_zero=True)

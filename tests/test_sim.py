@@ -1,0 +1,167 @@
+"""mpcwalk.sim: the MuJoCo model against pinocchio, the measurements against hand statics, closed loops.
+
+The closed-loop runs are slow (seconds each): each is made once per module and shared.
+"""
+
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from mpcwalk.body import robots  # noqa: E402
+from mpcwalk.errors import ParameterError  # noqa: E402
+from mpcwalk.geometry import convex_hull, signed_distance_inside  # noqa: E402
+from mpcwalk.sim import (  # noqa: E402
+    SUMMARY_KEYS,
+    Disturbances,
+    Push,
+    SimulationParameters,
+    robot_walking_parameters,
+    simulate,
+    standing_plan,
+)
+from mpcwalk.sim.measurement import measure  # noqa: E402
+from mpcwalk.sim.model import build_model, mujoco_module  # noqa: E402
+from mpcwalk.sim.tracking import InverseDynamics  # noqa: E402
+from mpcwalk.steps.footsteps import Side  # noqa: E402
+
+
+def test_push_parsing_and_errors():
+    push = Push.parse("1.5 0 100 0.1")
+    assert (push.time, push.force_x, push.force_y, push.duration) == (1.5, 0.0, 100.0, 0.1)
+    assert push.impulse == pytest.approx(10.0)
+    assert push.active(1.5) and push.active(1.59) and not push.active(1.6)
+    for text in ("1 2 3", "a b c d", "1 0 0 0", "-1 0 0 0.1"):
+        with pytest.raises(ParameterError):
+            Push.parse(text)
+    with pytest.raises(ParameterError):
+        Disturbances(trunk_mass_scale=0.0)
+    with pytest.raises(ParameterError):
+        SimulationParameters(timestep=0.0007).substeps(0.005)
+
+
+def test_inputs_pickle():
+    values = (Push(1.0, 2.0, 3.0, 0.1), Disturbances(pushes=(Push(1.0, 2.0, 3.0, 0.1),)),
+              SimulationParameters(friction=0.8))
+    assert pickle.loads(pickle.dumps(values)) == values
+
+
+@pytest.mark.parametrize("name", ["hrp2like", "talos", "g1"])
+def test_model_matches_pinocchio(name):
+    """The MuJoCo model's mass, CoM and sole frames are pinocchio's, in half-sitting."""
+    import pinocchio as pin
+
+    mujoco = mujoco_module()
+    description = robots.robot_description(name)
+    model = robots.load_model(description)
+    sim = build_model(description, tuple(model.names)[2:])
+    q = robots.half_sitting_configuration(description, model)
+    data = mujoco.MjData(sim.model)
+    data.qpos[:] = sim.qpos_from_configuration(q)
+    mujoco.mj_forward(sim.model, data)
+    pin_data = model.createData()
+    assert sim.total_mass == pytest.approx(pin.computeTotalMass(model), rel=1e-9)
+    np.testing.assert_allclose(data.subtree_com[sim.root_body], pin.centerOfMass(model, pin_data, q),
+                               atol=1e-9)
+    pin.framesForwardKinematics(model, pin_data, q)
+    for side, site in zip(Side, sim.sole_sites, strict=True):
+        frame = model.getFrameId(description.foot_frame(side))
+        np.testing.assert_allclose(data.site_xpos[site], pin_data.oMf[frame].translation, atol=1e-9)
+    np.testing.assert_allclose(sim.configuration_from_qpos(data.qpos), q, atol=1e-12)
+
+
+def test_heavier_trunk_moves_the_com():
+    """Scale and offset of the trunk: the CoM moves by the hand-computed amount."""
+    mujoco = mujoco_module()
+    description = robots.robot_description("hrp2like")
+    model = robots.load_model(description)
+    names = tuple(model.names)[2:]
+    q = robots.half_sitting_configuration(description, model)
+    coms, masses = [], []
+    for disturbances in (Disturbances(), Disturbances(trunk_mass_scale=1.1, trunk_com_offset=(0.02, 0, 0))):
+        sim = build_model(description, names, disturbances=disturbances)
+        data = mujoco.MjData(sim.model)
+        data.qpos[:] = sim.qpos_from_configuration(q)
+        mujoco.mj_forward(sim.model, data)
+        coms.append(data.subtree_com[sim.root_body].copy())
+        masses.append(sim.total_mass)
+    nominal = build_model(description, names)
+    data = mujoco.MjData(nominal.model)
+    data.qpos[:] = nominal.qpos_from_configuration(q)
+    mujoco.mj_forward(nominal.model, data)
+    trunk_mass = nominal.model.body_mass[nominal.trunk_body]
+    trunk_com = data.xipos[nominal.trunk_body]
+    rotation = data.xmat[nominal.trunk_body].reshape(3, 3)
+    moved = trunk_com + rotation @ np.array([0.02, 0.0, 0.0])
+    expected = (masses[0] * coms[0] - trunk_mass * trunk_com + 1.1 * trunk_mass * moved) / masses[1]
+    assert masses[1] == pytest.approx(masses[0] + 0.1 * trunk_mass)
+    np.testing.assert_allclose(coms[1], expected, atol=1e-9)
+
+
+def test_standing_contact_forces_carry_the_weight():
+    """At rest the contact forces sum to m g and their CoP is under the CoM (statics)."""
+    mujoco = mujoco_module()
+    description = robots.robot_description("hrp2like")
+    model = robots.load_model(description)
+    sim = build_model(description, tuple(model.names)[2:])
+    q = robots.half_sitting_configuration(description, model)
+    data = mujoco.MjData(sim.model)
+    data.qpos[:] = sim.qpos_from_configuration(q)
+    zero = np.zeros(model.nv)
+    feedforward = InverseDynamics(model, (description.left_foot_frame, description.right_foot_frame))
+    data.ctrl[sim.actuator_index] = q[7:] + feedforward(q, zero, zero, (0.5, 0.5)) / sim.servos.kp
+    for _ in range(2000):  # 1 s of holding half-sitting with the servos and the static torques
+        mujoco.mj_step(sim.model, data)
+    reading = measure(sim, data)
+    weight = sim.total_mass * 9.81
+    total = reading.force_left_in_world + reading.force_right_in_world
+    assert total[2] == pytest.approx(weight, rel=2e-3)
+    assert np.linalg.norm(total[:2]) < 1e-3 * weight
+    assert np.linalg.norm(reading.com_velocity_in_world) < 1e-3
+    np.testing.assert_allclose(reading.cop_in_world, reading.com_in_world[:2], atol=2e-3)
+    # Per-foot CoPs combine into the total one.
+    combined = (reading.force_left_in_world[2] * reading.cop_left_in_world
+                + reading.force_right_in_world[2] * reading.cop_right_in_world) / total[2]
+    np.testing.assert_allclose(combined, reading.cop_in_world, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def standing():
+    params = robot_walking_parameters(None, "hrp2like")
+    return simulate(standing_plan(params), params, sim=SimulationParameters(settle_time=1.5))
+
+
+def test_standing_five_seconds(standing):
+    summary = standing.summary
+    assert set(SUMMARY_KEYS) <= set(summary)
+    assert standing.time[-1] >= 5.0
+    assert summary["upright"]
+    drift = np.linalg.norm(standing.com_measured[:, :2] - standing.com_measured[0, :2], axis=1)
+    assert drift.max() < 5e-3
+    assert pickle.loads(pickle.dumps(standing)).summary == summary
+
+
+def test_cop_inside_the_feet_while_standing(standing):
+    """Independent check: the CoP of the recorded per-foot forces lies in the hull of the soles."""
+    description = robots.robot_description("hrp2like")
+    feet = standing.left_foot[0], standing.right_foot[0]
+    corners = []
+    for foot in feet:
+        for sx in (-0.5, 0.5):
+            for sy in (-0.5, 0.5):
+                corners.append(foot[:2] + [sx * description.foot_length, sy * description.foot_width])
+    hull = convex_hull(np.array(corners))
+    left, right = standing.force_left[10:, 2, None], standing.force_right[10:, 2, None]
+    cop = (left * standing.cop_left[10:] + right * standing.cop_right[10:]) / (left + right)
+    assert signed_distance_inside(cop, hull).min() > 0.02
+
+
+def test_cli_rejects_a_bad_push():
+    result = subprocess.run([sys.executable, "-m", "mpcwalk.cli", "sim", "--push", "1 2 3"],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    assert "push" in result.stderr and len(result.stderr.strip().splitlines()) == 1
