@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..com.pipeline import GENERATORS
 from .common import add_walk_arguments, check_output_flags, footstep_plan, qp_parameters, walking_parameters
+from .wholebody import fit_to_robot
 
 
 def add_parser(commands) -> None:
@@ -52,8 +53,8 @@ def command_sim(args: argparse.Namespace) -> int:
     disturbances = Disturbances(pushes=tuple(Push.parse(text) for text in args.push),
                                 trunk_mass_scale=args.trunk_mass_scale,
                                 trunk_com_offset=tuple(args.trunk_com_offset))
-    params = walking_parameters(args)
-    plan, params = footstep_plan(args, params)
+    _, params, limits = fit_to_robot(args, walking_parameters(args))
+    plan, params = footstep_plan(args, params, limits)
     qp = None
     if args.generator == "qp":
         qp = qp_parameters(args, params)
@@ -64,7 +65,7 @@ def command_sim(args: argparse.Namespace) -> int:
     stabilizer = StabilizerParameters(kind=args.stabilizer) if args.stabilizer else None
     result = simulate(plan, params, robot=args.robot, generator=args.generator, open_loop=args.open_loop,
                       qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer,
-                      progress=not args.no_progress)
+                      progress=not args.no_progress, fit_to_robot=False)
     summary = dict(result.summary)
     if args.out is not None:
         summary["out"] = str(result.save_npz(args.out))

@@ -115,13 +115,15 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
              qp: QpParameters | None = None, sim: SimulationParameters | None = None,
              disturbances: Disturbances | None = None,
              stabilizer: StabilizerParameters | None = None, control: ControlParameters | None = None,
-             wholebody: WholeBodyParameters | None = None, progress: bool = False) -> SimulationResult:
+             wholebody: WholeBodyParameters | None = None, progress: bool = False,
+             fit_to_robot: bool = True) -> SimulationResult:
     """Walk a footstep plan in MuJoCo, closed loop (or open loop), with disturbances.
 
     Args:
         plan: Footsteps (None: the default walk, built with the robot's parameters).
-        params: Walking parameters; the CoM height, sole size and feet spacing are the robot's
-            (:func:`~mpcwalk.sim.setup.robot_walking_parameters`).
+        params: Walking parameters; the CoM height, sole size, feet spacing and step height become
+            the robot's (:func:`~mpcwalk.sim.setup.robot_walking_parameters`) unless
+            ``fit_to_robot`` is False.
         robot: Robot name (``hrp2like``, ``talos``, ``g1``).
         generator: CoM generator, ``"qp"`` or ``"preview"``.
         open_loop: Replay the offline whole-body plan instead of closing the loop.
@@ -132,6 +134,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
         control: Observer gain of the replanning and the CoM integral correction.
         wholebody: Whole-body IK weights.
         progress: Show a tqdm progress bar.
+        fit_to_robot: Fit ``params`` to the robot (False: use them as they are).
 
     Returns:
         The record and its summary (:class:`~mpcwalk.sim.result.SimulationResult`).
@@ -143,7 +146,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     stabilizer = stabilizer or StabilizerParameters()
     control = control or ControlParameters()
     description = robot_description(robot)
-    params = robot_walking_parameters(params, description)
+    params = robot_walking_parameters(params, description) if fit_to_robot else \
+        (params or WalkingParameters())
     plan = plan if plan is not None else default_plan(params)
     reference = zmp_reference(plan, params)
     check_generator(generator)

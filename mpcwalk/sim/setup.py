@@ -2,41 +2,32 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Iterable
 
-from .. import optional as _optional
-from ..body.robots import RobotDescription, half_sitting_configuration, load_model, robot_description
-from ..com.pipeline import DEFAULT_STEPS, plan_from_steps
+from ..body import fitted_walk
+from ..body.robots import RobotDescription, robot_description
+from ..com.pipeline import default_steps, plan_from_steps
 from ..params import WalkingParameters
 from ..steps.footsteps import FootstepPlan, standing_feet
 from ..steps.reference import ZmpReference, zmp_reference
 
 
-def standing_com_height(description: RobotDescription) -> float:
-    """Height [m] of the CoM above the soles in half-sitting (pinocchio)."""
-    pin = _optional.pinocchio()
-    model = load_model(description)
-    q = half_sitting_configuration(description, model)
-    return float(pin.centerOfMass(model, model.createData(), q)[2])
-
-
-def robot_walking_parameters(params: WalkingParameters | None,
-                             robot: str | RobotDescription) -> WalkingParameters:
-    """``params`` with the robot's CoM height (half-sitting), sole size and feet spacing.
+def robot_walking_parameters(params: WalkingParameters | None, robot: str | RobotDescription,
+                             given: Iterable[str] = ()) -> WalkingParameters:
+    """``params`` fitted to the robot (:func:`mpcwalk.body.fitted_walk.robot_walking_parameters`).
 
     Args:
         params: Walking parameters (the seed's defaults if None).
         robot: Robot name or description.
+        given: Fields the user set, which keep their value.
     """
     description = robot_description(robot) if isinstance(robot, str) else robot
-    return replace(params or WalkingParameters(), com_height=standing_com_height(description),
-                   foot_length=description.foot_length, foot_width=description.foot_width,
-                   feet_spacing=description.feet_spacing)
+    return fitted_walk.robot_walking_parameters(description, params, given)
 
 
 def default_plan(params: WalkingParameters) -> FootstepPlan:
-    """The default walk (:data:`mpcwalk.com.pipeline.DEFAULT_STEPS`) with these parameters."""
-    return plan_from_steps(DEFAULT_STEPS, params)
+    """The default walk (:func:`mpcwalk.com.pipeline.default_steps`) with these parameters."""
+    return plan_from_steps(default_steps(params.feet_spacing), params)
 
 
 def standing_plan(params: WalkingParameters) -> FootstepPlan:
