@@ -28,8 +28,10 @@ def add_parser(commands) -> None:
                        help="what a trial runs (default: %(default)s)")
     study.add_argument("--robot", default=StudyConfig.robot, help="robot name (default: %(default)s)")
     study.add_argument("--generators", nargs="+", help="controllers to compare (default: all of the model's)")
-    study.add_argument("--directions", nargs="+", choices=DIRECTIONS, default=list(DIRECTIONS))
-    study.add_argument("--phases", nargs="+", choices=PHASES, default=list(PHASES))
+    study.add_argument("--directions", nargs="+", choices=DIRECTIONS, default=list(DIRECTIONS),
+                       help="push directions (default: all)")
+    study.add_argument("--phases", nargs="+", choices=PHASES, default=list(PHASES),
+                       help="walking phases pushed in (default: all)")
     study.add_argument("--push-duration", type=float, default=StudyConfig.push_duration,
                        help="how long each push is held [s]; the force is bisected (default: %(default)s)")
     study.add_argument("--force-tolerance", type=float, default=StudyConfig.force_tolerance,
