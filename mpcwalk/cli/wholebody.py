@@ -287,7 +287,10 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
         if getattr(args, "html", None):
             from ..body.meshcat_export import write_walk_html  # noqa: PLC0415
 
-            write_walk_html(outputs.stage(args.html), description, final.joints)
+            soles = [(step.sole(params.foot_length, params.foot_width), step.side.value)
+                     for step in (plan.left_start, plan.right_start, *plan.supports[1:])]
+            write_walk_html(outputs.stage(args.html), description, final.joints, walk=trajectory,
+                            footprints=soles, zmp_multibody=final.analysis.zmp)
             summary["html"] = str(args.html)
         summary_json = getattr(args, "summary_json", None)
         if summary_json and summary_json != "-":
