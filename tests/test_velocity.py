@@ -194,7 +194,7 @@ def test_one_cycle_proxsuite_daqp_and_casadi_agree():
     problem = walker.builder.build(cycle)
     daqp = solve_daqp(problem, walker.qp)
     proxsuite = solve_proxsuite(problem, walker.qp)
-    casadi = solve_casadi(cycle, walker.pred, walker.qp, walker.window)
+    casadi = solve_casadi(cycle, walker.pred, walker.qp, walker.windows)
     n = walker.n
     for other in (proxsuite, casadi):
         assert np.abs(other.x[2 * n:] - daqp.x[2 * n:]).max() < 1e-6  # footsteps [m]

@@ -205,12 +205,13 @@ class VelocityQpParameters:
     Attributes:
         velocity_weight: ``alpha``, on the squared CoM velocity error at the MPC samples
             [1/(m/s)^2].
-        mean_velocity_weight: On the squared error of the CoM's mean velocity over the step
-            (double plus single support) ending at each MPC sample [1/(m/s)^2] (jrl-walkgen's
-            ``MEAN_VELOCITY`` objective): the instantaneous velocity of walking oscillates from
-            side to side, its mean over a step does not.
-        mean_velocity_steps: Length of that mean, in steps (2: one gait cycle, left and right,
-            over which the side-to-side sway cancels).
+        forward_velocity_weight: On the squared error, along the heading, of the CoM's mean
+            velocity over the step (double plus single support) ending at each MPC sample
+            [1/(m/s)^2] (jrl-walkgen's ``MEAN_VELOCITY`` objective): one step long, so that left
+            and right steps come out equal.
+        lateral_velocity_weight: The same across the heading, over two steps (one gait cycle,
+            over which the side-to-side sway cancels; over one step the sway would be taken
+            for a velocity error and the robot would not step sideways).
         zmp_centering_weight: ``beta``, on the squared distance from the ZMP to the centre of
             its (variable) support [1/m^2].
         jerk_weight: ``gamma``, on the squared jerk [1/(m/s^3)^2].
@@ -235,8 +236,8 @@ class VelocityQpParameters:
     """
 
     velocity_weight: float = 0.0
-    mean_velocity_weight: float = 1.0
-    mean_velocity_steps: int = 2
+    forward_velocity_weight: float = 1.0
+    lateral_velocity_weight: float = 1.0
     zmp_centering_weight: float = 1e-6
     jerk_weight: float = 1e-6
     stop_centering_weight: float = 100.0
@@ -252,12 +253,14 @@ class VelocityQpParameters:
 
     def __post_init__(self) -> None:
         check_finite(self)
-        for name in ("velocity_weight", "mean_velocity_weight"):
+        for name in ("velocity_weight", "forward_velocity_weight", "lateral_velocity_weight"):
             if getattr(self, name) < 0.0:
                 raise ParameterError(name, getattr(self, name), "must be >= 0")
-        if self.velocity_weight + self.mean_velocity_weight <= 0.0:
+        if self.velocity_weight == 0.0 and 0.0 in (self.forward_velocity_weight,
+                                                   self.lateral_velocity_weight):
             raise ParameterError("velocity_weight", self.velocity_weight,
-                                 "> 0, or mean_velocity_weight > 0: the command must enter the cost")
+                                 "> 0, or forward and lateral velocity weights > 0: the command "
+                                 "must enter the cost in both directions")
         for name in ("zmp_centering_weight", "jerk_weight", "stop_centering_weight", "period",
                      "horizon_time", "max_com_acceleration", "residual_tolerance"):
             if getattr(self, name) <= 0.0:
@@ -265,8 +268,6 @@ class VelocityQpParameters:
         for name in ("zmp_margin", "start_delay"):
             if getattr(self, name) < 0.0:
                 raise ParameterError(name, getattr(self, name), "must be >= 0")
-        if self.mean_velocity_steps < 1:
-            raise ParameterError("mean_velocity_steps", self.mean_velocity_steps, "must be >= 1")
         if self.points_per_period < 1:
             raise ParameterError("points_per_period", self.points_per_period, "must be >= 1")
         if self.solver not in SOLVERS:

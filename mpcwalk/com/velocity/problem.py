@@ -56,9 +56,9 @@ class VelocityCycle:
         kinematic_previous: ``(Q,)`` variable of the previous foot, -1 when it is known.
         acceleration_limit: Bound on ``|c''|`` at the MPC samples [m/s^2].
         footstep_count: ``F``.
-        mean_velocity_reference: ``(N, 2)`` reference of the mean CoM velocity over the step
-            (``window`` samples) ending at each MPC sample [m/s], world frame.
-        window_start_positions: ``(N, 2)`` CoM position [m] at the start of each of those
+        mean_velocity_reference: ``(W, N, 2)`` reference of the mean CoM velocity over each
+            window (one step, two steps) ending at each MPC sample [m/s], world frame.
+        window_start_positions: ``(W, N, 2)`` CoM position [m] at the start of each of those
             windows when it is now or in the past (NaN when it is in the horizon).
     """
 
@@ -80,13 +80,15 @@ class VelocityCycle:
     mean_velocity_reference: np.ndarray | None = None
     window_start_positions: np.ndarray | None = None
     stopping: bool = False
+    window_headings: np.ndarray | None = None
 
 
 def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
                    velocity_reference: np.ndarray, sampler: KeySampler, region: KinematicRegion,
                    qp: VelocityQpParameters, mean_velocity_reference: np.ndarray | None = None,
                    window_start_positions: np.ndarray | None = None,
-                   stopping: bool = False) -> VelocityCycle:
+                   stopping: bool = False, window_headings: np.ndarray | None = None
+                   ) -> VelocityCycle:
     """The data of the cycle at ``sample``.
 
     Args:
@@ -97,9 +99,10 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         sampler: Key samples and their interpolation shrink.
         region: Kinematic region of the footsteps.
         qp: QP settings (margin, acceleration bound).
-        mean_velocity_reference: ``(N, 2)`` mean-velocity reference [m/s] (zeros if None).
-        window_start_positions: ``(N, 2)`` known window-start positions [m] (zeros if None).
+        mean_velocity_reference: ``(W, N, 2)`` mean-velocity references [m/s] (none if None).
+        window_start_positions: ``(W, N, 2)`` known window-start positions [m] (none if None).
         stopping: Whether the robot stands or stops (see :class:`VelocityCycle`).
+        window_headings: ``(W, N)`` headings of the windows [rad] (zeros if None).
     """
     m, n = sampler.m, sampler.n
     fine = m * n
@@ -141,9 +144,10 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         stack(weights, (0, count)).reshape(row_count, count), stack(kinematic[0], (0, 2)),
         stack(kinematic[1], (0,)), stack(kinematic[2], (0,)).astype(int),
         stack(kinematic[3], (0,)).astype(int), limit, count,
-        np.zeros((n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
-        np.zeros((n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
-        stopping)
+        np.zeros((0, n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
+        np.zeros((0, n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
+        stopping,
+        np.zeros((0, n)) if window_headings is None else np.asarray(window_headings))
 
 
 #: Factor on the whole objective handed to the solvers (the minimiser does not change).
@@ -158,8 +162,9 @@ class VelocityQp:
         qp: Weights and settings.
     """
 
-    def __init__(self, pred: Prediction, qp: VelocityQpParameters, window: int):
-        self.pred, self.qp, self.window = pred, qp, window
+    def __init__(self, pred: Prediction, qp: VelocityQpParameters,
+                 windows: list[tuple[int, float, float]]):
+        self.pred, self.qp, self.windows = pred, qp, windows
         rows = pred.mpc_steps - 1
         self.velocity_input = pred.state_from_input[rows, 1, :]
         self.velocity_state = pred.state_from_state[rows, 1, :]
@@ -169,21 +174,23 @@ class VelocityQp:
         self.acceleration_state = pred.state_from_state[rows, 2, :]
         n = pred.period_count
         alpha, beta, gamma = qp.velocity_weight, qp.zmp_centering_weight, qp.jerk_weight
-        # Mean velocity over the window ending at each MPC sample: (c(j) - c(j - window)) / (window T).
-        scale = 1.0 / (window * pred.model.sampling_period)
+        # Mean velocity over each window ending at each MPC sample: (c(j) - c(j - w)) / (w T).
         position_input, position_state = pred.state_from_input[:, 0, :], pred.state_from_state[:, 0, :]
-        starts = pred.mpc_steps - window
-        self.window_in_horizon = starts >= 1
-        self.mean_input = scale * position_input[rows].copy()
-        self.mean_state = scale * position_state[rows].copy()
-        future = np.flatnonzero(self.window_in_horizon)
-        self.mean_input[future] -= scale * position_input[starts[future] - 1]
-        self.mean_state[future] -= scale * position_state[starts[future] - 1]
-        self.mean_scale = scale
+        self.means = []
+        hessian = alpha * self.velocity_input.T @ self.velocity_input
+        for window, forward, lateral in windows:
+            scale = 1.0 / (window * pred.model.sampling_period)
+            starts = pred.mpc_steps - window
+            in_horizon = starts >= 1
+            mean_input = scale * position_input[rows].copy()
+            mean_state = scale * position_state[rows].copy()
+            future = np.flatnonzero(in_horizon)
+            mean_input[future] -= scale * position_input[starts[future] - 1]
+            mean_state[future] -= scale * position_state[starts[future] - 1]
+            self.means.append((forward, lateral, scale, in_horizon, mean_input, mean_state))
         base = beta * self.zmp_input.T @ self.zmp_input + gamma * np.eye(n)
-        self.jerk_hessian = (alpha * self.velocity_input.T @ self.velocity_input
-                             + qp.mean_velocity_weight * self.mean_input.T @ self.mean_input + base)
-        self.stop_weight = alpha + qp.mean_velocity_weight
+        self.jerk_hessian = hessian + base
+        self.stop_weight = alpha + max(max(f, lat) for _, f, lat in windows)
         self.stop_centering = qp.stop_centering_weight
         self.stop_hessian = (self.stop_weight * self.velocity_input.T @ self.velocity_input
                              + self.stop_centering * self.zmp_input.T @ self.zmp_input + gamma * np.eye(n))
@@ -198,14 +205,9 @@ class VelocityQp:
         gradient = np.zeros(size)
         zmp_free = self.zmp_state @ cycle.com_state - cycle.centre_constant  # (N, 2)
         velocity_free = self.velocity_state @ cycle.com_state - cycle.velocity_reference
-        known = np.where(self.window_in_horizon[:, None], 0.0, cycle.window_start_positions)
-        mean_free = (self.mean_state @ cycle.com_state - self.mean_scale * known
-                     - cycle.mean_velocity_reference)
-        alpha_mean = self.qp.mean_velocity_weight
         jerk_hessian = self.jerk_hessian
         if cycle.stopping:
-            alpha, alpha_mean, jerk_hessian = self.stop_weight, 0.0, self.stop_hessian
-            beta = self.stop_centering
+            alpha, jerk_hessian, beta = self.stop_weight, self.stop_hessian, self.stop_centering
         for axis in (0, 1):
             u = slice(axis * n, (axis + 1) * n)
             p = slice(2 * n + axis * f, 2 * n + (axis + 1) * f)
@@ -214,9 +216,10 @@ class VelocityQp:
             hessian[p, u] = hessian[u, p].T
             hessian[p, p] = beta * w.T @ w
             gradient[u] = (alpha * self.velocity_input.T @ velocity_free[:, axis]
-                           + alpha_mean * self.mean_input.T @ mean_free[:, axis]
                            + beta * self.zmp_input.T @ zmp_free[:, axis])
             gradient[p] = -beta * w.T @ zmp_free[:, axis]
+        if not cycle.stopping:
+            self._add_means(hessian, gradient, cycle)
         blocks, lower, upper = [], [], []
         # ZMP inside the polygons: n . (Z_s x + Z_u u) - w n . f <= offset.
         steps = cycle.zmp_steps - 1
@@ -258,6 +261,28 @@ class VelocityQp:
         gradient *= COST_SCALE
         return QpProblem(hessian, gradient, empty, np.zeros(0), np.vstack(blocks),
                          np.concatenate(lower), np.concatenate(upper))
+
+    def _add_means(self, hessian: np.ndarray, gradient: np.ndarray, cycle: VelocityCycle) -> None:
+        """Add the mean-velocity terms, along and across the heading of each window.
+
+        The residual of window ``w`` at MPC sample ``i`` is ``e = M u + m_0 - v_ref`` per axis;
+        its components along ``(cos t, sin t)`` and across ``(-sin t, cos t)`` the heading
+        ``t`` of the window are weighted separately, which couples the two axes.
+        """
+        n = self.pred.period_count
+        for (forward, lateral, scale, in_horizon, mean_input, mean_state), reference, known, headings in zip(
+                self.means, cycle.mean_velocity_reference, cycle.window_start_positions,
+                cycle.window_headings):
+            known = np.where(in_horizon[:, None], 0.0, known)
+            free = mean_state @ cycle.com_state - scale * known - reference  # (N, 2)
+            cos, sin = np.cos(headings)[:, None], np.sin(headings)[:, None]
+            for weight, (cx, cy) in ((forward, (cos, sin)), (lateral, (-sin, cos))):
+                if weight == 0.0:
+                    continue
+                rows = np.hstack([cx * mean_input, cy * mean_input])  # (N, 2N)
+                offset = cx[:, 0] * free[:, 0] + cy[:, 0] * free[:, 1]
+                hessian[: 2 * n, : 2 * n] += weight * rows.T @ rows
+                gradient[: 2 * n] += weight * rows.T @ offset
 
     def split(self, z: np.ndarray, footstep_count: int) -> tuple[np.ndarray, np.ndarray]:
         """``(N, 2)`` jerks [m/s^3] and ``(F, 2)`` footstep positions [m] of a solution."""

@@ -15,6 +15,7 @@ dual residual where the multipliers are known); a failure raises
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -108,7 +109,8 @@ def solve_proxsuite(problem: QpProblem, qp: VelocityQpParameters, cycle: int | N
                             int(results.info.iter), active, len(z), primal, dual)
 
 
-def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameters, window: int,
+def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameters,
+                 windows: list[tuple[int, float, float]],
                  plugin: str = "qpoases", index: int | None = None) -> VelocitySolution:
     """The same QP written afresh in casadi from ``cycle`` (multiple shooting), solved by ``qpsol``.
 
@@ -116,7 +118,7 @@ def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameter
         cycle: The cycle data.
         pred: The prediction (only its model, period and horizon are read).
         qp: Weights.
-        window: Samples of the mean-velocity window.
+        windows: ``(samples, forward weight, lateral weight)`` of every mean-velocity window.
         plugin: casadi QP plugin.
         index: Cycle index, for errors.
 
@@ -138,9 +140,10 @@ def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameter
     for i in range(n):
         opti.subject_to(states[i + 1] == ca.mtimes(ca.DM(a), states[i]) + ca.mtimes(ca.DM(b), jerks[i, :]))
     cost = qp.jerk_weight / 2 * ca.sumsqr(jerks)
-    instant, mean, centering = qp.velocity_weight, qp.mean_velocity_weight, qp.zmp_centering_weight
-    if cycle.stopping:
-        instant, mean, centering = instant + mean, 0.0, qp.stop_centering_weight
+    instant, centering, stopping = qp.velocity_weight, qp.zmp_centering_weight, cycle.stopping
+    if stopping:
+        instant = instant + max(max(f, lat) for _, f, lat in windows)
+        centering = qp.stop_centering_weight
 
     for i in range(1, n + 1):
         centre = ca.DM(cycle.centre_constant[i - 1]).T
@@ -148,16 +151,22 @@ def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameter
             centre = centre + float(cycle.centre_weights[i - 1, q]) * feet[q, :]
         cost += centering / 2 * ca.sumsqr(ca.mtimes(ca.DM(c), states[i]) - centre)
         cost += instant / 2 * ca.sumsqr(states[i][1, :] - ca.DM(cycle.velocity_reference[i - 1]).T)
-        if mean:
+        for (window, forward, lateral), reference, known, heading in zip(
+                windows, cycle.mean_velocity_reference, cycle.window_start_positions,
+                cycle.window_headings):
+            if stopping:
+                break
             begin = i * m - window  # first sample of the window, relative to now
             if begin >= 1:
                 if begin % m:
-                    raise ValueError("the mean-velocity window must be a whole number of periods")
+                    raise ValueError("a mean-velocity window must be a whole number of periods")
                 origin = states[begin // m][0, :]
             else:
-                origin = ca.DM(cycle.window_start_positions[i - 1]).T
-            average = (states[i][0, :] - origin) / (window * base.sampling_period)
-            cost += mean / 2 * ca.sumsqr(average - ca.DM(cycle.mean_velocity_reference[i - 1]).T)
+                origin = ca.DM(known[i - 1]).T
+            error = (states[i][0, :] - origin) / (window * base.sampling_period) - ca.DM(reference[i - 1]).T
+            cos, sin = math.cos(heading[i - 1]), math.sin(heading[i - 1])
+            cost += forward / 2 * (cos * error[0] + sin * error[1]) ** 2
+            cost += lateral / 2 * (-sin * error[0] + cos * error[1]) ** 2
         opti.subject_to(opti.bounded(-cycle.acceleration_limit, states[i][2, :].T,
                                      cycle.acceleration_limit))
     for row, step in enumerate(cycle.zmp_steps):

@@ -92,8 +92,10 @@ class VelocityWalker:
                                 points_per_period=qp.points_per_period,
                                 max_com_acceleration=qp.max_com_acceleration)
         self.sampler = KeySampler(sampling, self.m, self.n, period)
-        self.window = qp.mean_velocity_steps * (self.double + self.single)
-        self.builder = VelocityQp(self.pred, qp, self.window)
+        step = self.double + self.single
+        self.windows = [(step, qp.forward_velocity_weight, 0.0),
+                        (2 * step, 0.0, qp.lateral_velocity_weight)]
+        self.builder = VelocityQp(self.pred, qp, self.windows)
         self.standing = standing or standing_feet(feet_spacing=params.feet_spacing)
         left, right = self.standing
         self.sample = 0
@@ -109,6 +111,7 @@ class VelocityWalker:
         self._centres: list[np.ndarray] = []
         self._positions: list[np.ndarray] = []  # CoM position of every sample walked
         self._references: list[np.ndarray] = []  # instantaneous velocity reference of every sample
+        self._headings: list[float] = []  # heading reference of every sample
         self._cycles: list[dict[str, Any]] = []
 
     # ----------------------------------------------------------------------------- commands
@@ -217,30 +220,39 @@ class VelocityWalker:
             reference[future] = np.column_stack([cos * vx - sin * vy, sin * vx + cos * vy])
         return reference
 
-    def _windows(self, walking: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Mean velocity reference and known window-start positions at the MPC samples."""
-        k, m, window = self.sample, self.m, self.window
+    def _windows(self, walking: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(W, N, 2)`` mean velocity references, known window-start positions, ``(W, N)`` headings."""
+        k, m = self.sample, self.m
         ends = k + m * np.arange(1, self.n + 1)
-        inside = np.arange(m, window + 1, m)
-        samples = (ends[:, None] - window + inside[None, :]).ravel()
-        mean = self._instant_reference(samples, walking).reshape(self.n, len(inside), 2).mean(axis=1)
-        positions = np.full((self.n, 2), np.nan)
-        for row, start in enumerate(ends - window):
-            if start == k:
-                positions[row] = self.com_state[0]
-            elif start < k:
-                positions[row] = self._positions[max(start, 0)] if self._positions else self.com_state[0]
-        return mean, positions
+        means, known, headings = [], [], []
+        for window, _, _ in self.windows:
+            middles = ends - window // 2
+            headings.append([self._headings[c] if 0 <= c < k else
+                             (self._headings[0] if c < 0 and self._headings else self._heading_at(int(c)))
+                             for c in middles])
+            inside = np.arange(m, window + 1, m)
+            samples = (ends[:, None] - window + inside[None, :]).ravel()
+            means.append(self._instant_reference(samples, walking)
+                         .reshape(self.n, len(inside), 2).mean(axis=1))
+            positions = np.full((self.n, 2), np.nan)
+            for row, start in enumerate(ends - window):
+                if start == k:
+                    positions[row] = self.com_state[0]
+                elif start < k:
+                    positions[row] = (self._positions[max(start, 0)] if self._positions
+                                      else self.com_state[0])
+            known.append(positions)
+        return np.array(means), np.array(known), np.array(headings)
 
     def describe(self) -> tuple[HorizonPlan, VelocityCycle]:
         """The horizon and the data of the current cycle's QP (nothing is advanced)."""
         plan, reference = self.horizon()
         walking = self._walking(plan)
-        mean, positions = self._windows(walking)
+        mean, positions, headings = self._windows(walking)
         self._current_reference = reference[: self.m]
         cycle = describe_cycle(plan, self.sample, self.com_state, reference[self.m:: self.m],
                                self.sampler, self.region, self.qp, mean, positions,
-                               stopping=not walking)
+                               stopping=not walking, window_headings=headings)
         return plan, cycle
 
     def _walking(self, plan: HorizonPlan) -> bool:
@@ -252,7 +264,7 @@ class VelocityWalker:
         start = time.perf_counter()
         index = len(self._cycles)
         if solver == "casadi":
-            return solve_casadi(cycle, self.pred, self.qp, self.window, index=index)
+            return solve_casadi(cycle, self.pred, self.qp, self.windows, index=index)
         problem = self.builder.build(cycle)
         build = time.perf_counter() - start
         solve = solve_daqp if solver == "daqp" else solve_proxsuite
@@ -288,6 +300,7 @@ class VelocityWalker:
         self._states.append(states)
         self._positions.extend(states[:, 0, :])
         self._references.extend(self._current_reference)
+        self._headings.extend(self._heading_at(sample) for sample in range(k, k + m))
         self._jerks.append(np.repeat(jerk[None], m, axis=0))
         for sample in range(k, k + m):
             constant, weights = plan.centre(sample)
