@@ -17,7 +17,8 @@ def add_parser(commands) -> None:
     """Register ``sim``."""
     sim = commands.add_parser("sim", help="walk the robot in MuJoCo (closed loop), with pushes")
     add_walk_arguments(sim)
-    sim.add_argument("--generator", choices=GENERATORS, default="qp")
+    sim.add_argument("--generator", choices=GENERATORS, default="qp",
+                     help="CoM generator of the planned walk (default %(default)s)")
     sim.add_argument("--robot", default="hrp2like", help="robot of robots/ (%(default)s)")
     sim.add_argument("--push", action="append", default=[], metavar='"T FX FY DURATION"',
                      help="force on the trunk from T [s] for DURATION [s], FX FY [N]; repeatable")
