@@ -123,7 +123,11 @@ def test_dask_cluster_gives_the_serial_table():
         assert len(client.scheduler_info()["workers"]) == 2
         assert client.scheduler.address.startswith("tcp://127.0.0.1:")
         parallel = run_study(config, client, progress=False).drop(columns="task_seconds")
+        # The same cluster reached by its address, as --scheduler does for a remote one.
+        with study_client(client.scheduler.address) as remote:
+            again = run_study(config, remote, progress=False).drop(columns="task_seconds")
     assert parallel.equals(serial)
+    assert again.equals(serial)
 
 
 def test_study_config_rejects_bad_values():

@@ -13,6 +13,12 @@ serially or on a cluster (:mod:`mpcwalk.sim.sweep`) and returns one table row pe
 
 Models, that is, what a trial runs:
 
+- ``mujoco``: the robot walking in MuJoCo (:func:`mpcwalk.sim.loop.simulate`), pushed at the
+  trunk, with the generators ``open-loop`` (the whole-body plan of preview control replayed),
+  ``preview`` and ``qp`` (closed loop: replanning from the measured CoM, DCM stabilizer). A trial
+  is survived when the run ends upright; a closed-loop QP that has no solution after the push
+  (:class:`~mpcwalk.errors.NoSolutionFound`) counts as a fall, and the table says how many
+  trials ended that way.
 - ``lipm``: the fixed-stance linear inverted pendulum of :mod:`mpcwalk.sim.lipm_push`, started
   from the planned CoM state, with its one controller ``fixed-stance``. Its threshold is known in
   closed form, which tests the study itself.
@@ -34,7 +40,7 @@ from .push_setting import DIRECTIONS, PHASES, STUDY_STEPS, PushSetting, planned_
 from .sweep import run_sweep
 
 #: The controllers each model can run.
-MODEL_GENERATORS = {"lipm": ("fixed-stance",)}
+MODEL_GENERATORS = {"mujoco": ("open-loop", "preview", "qp"), "lipm": ("fixed-stance",)}
 
 
 @dataclass(frozen=True)
@@ -57,7 +63,7 @@ class StudyConfig:
         mass: Mass [kg] of the pushed robot; None reads it from the robot model.
     """
 
-    model: str = "lipm"
+    model: str = "mujoco"
     robot: str = "hrp2like"
     generators: tuple[str, ...] = ()
     directions: tuple[str, ...] = DIRECTIONS
@@ -118,12 +124,13 @@ def study_tasks(config: StudyConfig) -> list[PushTask]:
 
 
 def walking_parameters(robot: str) -> WalkingParameters:
-    """The walking parameters of the study walk for a robot (its feet, the seed's timing)."""
-    from ..body.robots import robot_description
+    """The walking parameters of the study walk: the seed's timing, the robot's CoM height and feet.
 
-    description = robot_description(robot)
-    return WalkingParameters(foot_length=description.foot_length, foot_width=description.foot_width,
-                             feet_spacing=description.feet_spacing)
+    They are those the simulator walks (:func:`mpcwalk.sim.setup.robot_walking_parameters`).
+    """
+    from .setup import robot_walking_parameters
+
+    return robot_walking_parameters(WalkingParameters(), robot)
 
 
 @lru_cache(maxsize=8)
@@ -141,14 +148,39 @@ def lipm_survives(setting: PushSetting, mass: float, force: float, duration: flo
     return model.simulate(force * setting.direction, duration).survived
 
 
+def mujoco_survives(task: PushTask, params: WalkingParameters, setting: PushSetting, force: float,
+                    duration: float) -> tuple[bool, bool]:
+    """One trial of the ``mujoco`` model: the pushed walk in the simulator.
+
+    Returns:
+        ``(survived, qp_failed)``: whether the run ended upright, and whether it ended because the
+        closed-loop QP had no solution (counted as a fall).
+    """
+    from ..com.pipeline import plan_from_steps
+    from ..errors import NoSolutionFound
+    from .loop import simulate
+    from .params import Disturbances, Push
+
+    pushes = (Push(setting.time, force * setting.direction[0], force * setting.direction[1], duration),) \
+        if force > 0.0 else ()
+    open_loop = task.generator == "open-loop"
+    try:
+        result = simulate(plan_from_steps(task.config.steps, params), params, robot=task.config.robot,
+                          generator="preview" if open_loop else task.generator, open_loop=open_loop,
+                          disturbances=Disturbances(pushes))
+    except NoSolutionFound:
+        return False, True
+    return bool(result.summary["upright"]), False
+
+
 def run_push_task(task: PushTask) -> dict[str, Any]:
     """Bisect the largest force survived in one case; one row of the study table.
 
     The row holds the case, the planned CoM state, the capture-point limits (from the CoM, the
     issue's figure, and from the capture point), the factor by which a push held for the study's
     duration may exceed them (:func:`~mpcwalk.sim.capture.finite_push_factor`), the force
-    bracket, the impulse survived and its fractions of both limits, the number of trials and the
-    task's wall time.
+    bracket, the impulse survived and its fractions of both limits, the number of trials (and of those that
+    ended with a QP without solution) and the task's wall time.
     """
     started = time.perf_counter()
     config = task.config
@@ -160,9 +192,15 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
     duration = config.push_duration
     scale = max(limits["capture_point_limit"], limits["capture_point_limit_dcm"], 1.0)
     first = config.first_force_factor * scale / duration
-    if config.model == "lipm":
-        def survives(force: float) -> bool:
+    qp_failures = 0
+
+    def survives(force: float) -> bool:
+        nonlocal qp_failures
+        if config.model == "lipm":
             return lipm_survives(setting, mass, force, duration)
+        survived, qp_failed = mujoco_survives(task, params, setting, force, duration)
+        qp_failures += qp_failed
+        return survived
     result = largest_survived(survives, first, config.force_tolerance, config.max_expansions)
     impulse = None if result.largest_survived is None else result.largest_survived * duration
 
@@ -180,7 +218,8 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
         "impulse_survived": impulse,
         "fraction_of_limit": fraction(limits["capture_point_limit"]),
         "fraction_of_limit_dcm": fraction(limits["capture_point_limit_dcm"]),
-        "trials": result.evaluations, "task_seconds": time.perf_counter() - started,
+        "trials": result.evaluations, "qp_failures": qp_failures,
+        "task_seconds": time.perf_counter() - started,
     }
 
 

@@ -36,7 +36,7 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
     directions = list(dict.fromkeys(table["direction"]))
     phases = list(dict.fromkeys(table["phase"]))
     generators = list(dict.fromkeys(table["generator"]))
-    figure, axes = plt.subplots(1, len(directions), figsize=(5.2 * len(directions), 4.4), sharey=True,
+    figure, axes = plt.subplots(1, len(directions), figsize=(5.2 * len(directions), 5.0), sharey=True,
                                 squeeze=False)
     width = 0.8 / len(generators)
     for panel, direction in zip(axes[0], directions):
@@ -61,11 +61,12 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
         panel.set_title(f"{direction} push")
         panel.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("impulse [N s]")
-    axes[0][-1].legend(fontsize="small", loc="upper right")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=3, fontsize="small", frameon=False)
     first = table.iloc[0]
     figure.suptitle(title or f"Largest push survived ({first['robot']}, {first['model']}, "
-                    f"force held {first['push_duration']:g} s)")
-    figure.tight_layout()
+                    f"force held {first['push_duration']:g} s; thin line: up to the first failure)")
+    figure.tight_layout(rect=(0.0, 0.1, 1.0, 1.0))
     figure.savefig(path, dpi=120)
     plt.close(figure)
     return path
