@@ -155,3 +155,5 @@ def test_cli_bad_input_exits_2(capsys):
     assert "push_duration" in capsys.readouterr().err
     assert main(["push-study", "--serial", "--out", "table.txt"]) == 2
     assert ".csv" in capsys.readouterr().err
+    assert main(["push-study", "--serial", "--model", "lipm", "--support-index", "9"]) == 2
+    assert "support_index" in capsys.readouterr().err

@@ -1,6 +1,6 @@
 """Where and when the study pushes: the push time, direction and support polygon of each case.
 
-The study walks a short straight walk (:data:`STUDY_STEPS`) and pushes during one steady-state
+The study walks a short straight walk (:func:`study_steps`) and pushes during one steady-state
 step, the single support number ``support_index`` (0-based) and the double support just before
 it. Push times (the push starts then):
 
@@ -30,9 +30,15 @@ from ..steps.reference import ZmpReference, zmp_reference
 from ..steps.schedule import PhaseKind
 from .capture import capture_point_limit, lipm_omega
 
-#: A straight walk of four 0.2 m steps, first support left, feet brought together at the end
-#: (``dx dy dtheta_deg`` triples [m m deg]).
+#: A straight walk of three 0.2 m steps after a first half step, first support left, feet brought
+#: together at the end (``dx dy dtheta_deg`` triples [m m deg]), for feet 0.19 m apart.
 STUDY_STEPS = "0 0.095 0  0.2 -0.19 0  0.2 0.19 0  0.2 -0.19 0  0 0.19 0"
+
+
+def study_steps(feet_spacing: float = 0.19) -> str:
+    """:data:`STUDY_STEPS` for feet ``feet_spacing`` [m] apart (the lateral values scaled)."""
+    s, half = f"{feet_spacing:.6g}", f"{feet_spacing / 2:.6g}"
+    return f"0 {half} 0  0.2 -{s} 0  0.2 {s} 0  0.2 -{s} 0  0 {s} 0"
 
 #: Push times within the pushed step.
 PHASES = ("single_start", "single_middle", "double")

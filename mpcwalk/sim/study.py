@@ -36,7 +36,7 @@ from ..params import WalkingParameters
 from .bisection import largest_survived
 from .capture import finite_push_factor
 from .lipm_push import FixedStanceLipm
-from .push_setting import DIRECTIONS, PHASES, STUDY_STEPS, PushSetting, planned_walk, push_setting
+from .push_setting import DIRECTIONS, PHASES, PushSetting, planned_walk, push_setting, study_steps
 from .sweep import run_sweep
 
 #: The controllers each model can run.
@@ -53,7 +53,8 @@ class StudyConfig:
         generators: Controllers compared; empty means all of the model's.
         directions: Push directions (:data:`~mpcwalk.sim.push_setting.DIRECTIONS`).
         phases: Push times (:data:`~mpcwalk.sim.push_setting.PHASES`).
-        steps: The walk, stepseq triples ``"dx dy dtheta_deg ..."``.
+        steps: The walk, stepseq triples ``"dx dy dtheta_deg ..."``; None: the straight walk of
+            :func:`~mpcwalk.sim.push_setting.study_steps` for the robot's feet spacing.
         support_index: The pushed single support (0-based).
         push_duration: How long each push is held [s]; the force is bisected.
         force_tolerance: Width of the final force bracket [N].
@@ -68,7 +69,7 @@ class StudyConfig:
     generators: tuple[str, ...] = ()
     directions: tuple[str, ...] = DIRECTIONS
     phases: tuple[str, ...] = PHASES
-    steps: str = STUDY_STEPS
+    steps: str | None = None
     support_index: int = 2
     push_duration: float = 0.1
     force_tolerance: float = 10.0
@@ -83,6 +84,8 @@ class StudyConfig:
         for name, values, choices in (("generators", self.generators, allowed),
                                       ("directions", self.directions, DIRECTIONS),
                                       ("phases", self.phases, PHASES)):
+            if name != "generators" and not values:
+                raise ParameterError(name, values, f"at least one of {', '.join(choices)}")
             wrong = [value for value in values if value not in choices]
             if wrong:
                 raise ParameterError(name, wrong, f"values among {', '.join(choices)}")
@@ -123,6 +126,12 @@ def study_tasks(config: StudyConfig) -> list[PushTask]:
     return [PushTask(index, config, *cell) for index, cell in enumerate(cells)]
 
 
+def study_walk(config: StudyConfig) -> tuple[WalkingParameters, str]:
+    """The walking parameters and the footsteps (``dx dy dtheta_deg`` text) a study walks."""
+    params = walking_parameters(config.robot)
+    return params, config.steps if config.steps is not None else study_steps(params.feet_spacing)
+
+
 def walking_parameters(robot: str) -> WalkingParameters:
     """The walking parameters of the study walk: the seed's timing, the robot's CoM height and feet.
 
@@ -148,8 +157,8 @@ def lipm_survives(setting: PushSetting, mass: float, force: float, duration: flo
     return model.simulate(force * setting.direction, duration).survived
 
 
-def mujoco_survives(task: PushTask, params: WalkingParameters, setting: PushSetting, force: float,
-                    duration: float) -> tuple[bool, bool]:
+def mujoco_survives(task: PushTask, params: WalkingParameters, steps: str, setting: PushSetting,
+                    force: float, duration: float) -> tuple[bool, bool]:
     """One trial of the ``mujoco`` model: the pushed walk in the simulator.
 
     Returns:
@@ -165,7 +174,7 @@ def mujoco_survives(task: PushTask, params: WalkingParameters, setting: PushSett
         if force > 0.0 else ()
     open_loop = task.generator == "open-loop"
     try:
-        result = simulate(plan_from_steps(task.config.steps, params), params, robot=task.config.robot,
+        result = simulate(plan_from_steps(steps, params), params, robot=task.config.robot,
                           generator="preview" if open_loop else task.generator, open_loop=open_loop,
                           disturbances=Disturbances(pushes))
     except NoSolutionFound:
@@ -184,8 +193,8 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
     """
     started = time.perf_counter()
     config = task.config
-    params = walking_parameters(config.robot)
-    reference, planned = planned_walk(config.steps, params)
+    params, steps = study_walk(config)
+    reference, planned = planned_walk(steps, params)
     setting = push_setting(reference, planned, task.phase, task.direction, config.support_index)
     mass = config.mass if config.mass is not None else robot_mass(config.robot)
     limits = setting.limits(mass)
@@ -198,7 +207,7 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
         nonlocal qp_failures
         if config.model == "lipm":
             return lipm_survives(setting, mass, force, duration)
-        survived, qp_failed = mujoco_survives(task, params, setting, force, duration)
+        survived, qp_failed = mujoco_survives(task, params, steps, setting, force, duration)
         qp_failures += qp_failed
         return survived
     result = largest_survived(survives, first, config.force_tolerance, config.max_expansions)
@@ -235,6 +244,10 @@ def run_study(config: StudyConfig, client: Any | None = None, progress: bool = T
     from ..optional import import_optional
 
     pandas = import_optional("pandas", "pandas", "study")
+    # Fail here, before any task is sent, on a walk without the pushed support.
+    params, steps = study_walk(config)
+    reference, planned = planned_walk(steps, params)
+    push_setting(reference, planned, config.phases[0], config.directions[0], config.support_index)
     rows = run_sweep(run_push_task, study_tasks(config), client, progress, description="push study")
     return pandas.DataFrame.from_records(rows)
 
