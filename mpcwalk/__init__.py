@@ -7,10 +7,13 @@ The pipeline, each stage a plain value::
 """
 
 from .body.arm_swing import WalkMode
+from .body.fitted_walk import robot_feasibility_limits, robot_walking_parameters
 from .body.leg_ik import LegGeometry, LegPoseUnreachable, leg_inverse_kinematics
 from .body.multibody import multibody_zmp
+from .body.reach import LegReachError, check_leg_kinematics
 from .body.robots import RobotDescription, available_robots, load_model, robot_description
 from .body.two_stage import two_stage_correction
+from .body.walk_table import RobotWalkSettings
 from .body.wholebody import JointTrajectory, WholeBodyGenerator, WholeBodyParameters
 from .com.cart_table import CartTable, rollout
 from .com.gains_file import load_gains, save_gains
@@ -74,6 +77,7 @@ __all__ = [
     "JointTrajectory",
     "KinematicRegion",
     "LegGeometry",
+    "LegReachError",
     "LegPoseUnreachable",
     "MissingDependency",
     "MpcwalkError",
@@ -81,6 +85,7 @@ __all__ = [
     "OnlineWalker",
     "ParameterError",
     "ReferenceMismatch",
+    "RobotWalkSettings",
     "PhaseKind",
     "PreviewController",
     "PreviewGains",
@@ -111,6 +116,7 @@ __all__ = [
     "available_robots",
     "build_schedule",
     "check_feasibility",
+    "check_leg_kinematics",
     "compare_generators",
     "compute_gains",
     "last_support",
@@ -122,6 +128,8 @@ __all__ = [
     "parse_script",
     "read_csv",
     "robot_description",
+    "robot_feasibility_limits",
+    "robot_walking_parameters",
     "rollout",
     "run_script",
     "save_gains",

@@ -244,9 +244,11 @@ class PreviewWeights:
 
 @dataclass(frozen=True)
 class FeasibilityLimits:
-    """Limits on one step, expressed in the frame of the previous support foot.
+    """Limits on one step, the ``stepseq`` triple that reaches the next support foot.
 
-    A step is the pose of the next support foot relative to the previous support foot. With
+    A step is the pose of the next support foot relative to the previous support foot: the
+    change of heading ``dyaw`` and the displacement ``(dx, dy)`` expressed in the frame of the
+    NEW support foot (:meth:`~mpcwalk.steps.footsteps.Footstep.in_frame_of`). With
     ``sign = +1`` for a left step and ``-1`` for a right step, a step ``(dx, dy, dyaw)`` is
     feasible when ``-max_backward <= dx <= max_forward``, ``min_width <= sign * dy <= max_width``,
     ``|dyaw| <= max_rotation`` and, if ``check_overlap``, the two sole rectangles do not overlap.

@@ -136,3 +136,13 @@ def test_fitted_default_walk_meets_the_targets(name, tmp_path, capsys):
     assert report["max_fraction_of_limit"] == pytest.approx(fraction, rel=1e-9)
     assert report["within_limits"] == (fraction <= 1.0)
     assert "fastest joint" in capsys.readouterr().out
+
+
+def test_a_joint_faster_than_its_limit_is_a_warning():
+    from mpcwalk.cli.wholebody import joint_speed_warning
+
+    report = {"max_fraction_of_limit": 1.2, "joint": "left_knee", "speed_rad_s": 4.8,
+              "limit_rad_s": 4.0, "time_s": 3.5, "within_limits": False}
+    message = joint_speed_warning(report)
+    assert "left_knee reaches 1.20 x its URDF velocity limit at t = 3.500 s" in message
+    assert joint_speed_warning({**report, "max_fraction_of_limit": 0.97, "within_limits": True}) is None

@@ -299,12 +299,24 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
     return 0
 
 
+def joint_speed_warning(speed: dict[str, Any]) -> str | None:
+    """The warning for a joint faster than its URDF limit (``summary["joint_speed"]``), or None.
+
+    A walk whose fastest joint exceeds its velocity limit is a warning, not an error: the joint
+    trajectory is still consistent (feet and CoM tracked), the limit is a servo's rating that a
+    real robot may or may not tolerate, and the summary says so (``within_limits`` false).
+    """
+    if speed["within_limits"]:
+        return None
+    return (f"mpcwalk: warning: {speed['joint']} reaches {speed['max_fraction_of_limit']:.2f} x its "
+            f"URDF velocity limit at t = {speed['time_s']:.3f} s; slow the walk down (longer "
+            "--single-support) or lower --step-height")
+
+
 def _report(summary: dict[str, Any], summary_json: str | None) -> None:
-    speed = summary["joint_speed"]
-    if not speed["within_limits"]:
-        print(f"mpcwalk: warning: {speed['joint']} reaches {speed['max_fraction_of_limit']:.2f} x "
-              f"its URDF velocity limit at t = {speed['time_s']:.3f} s; slow the walk down "
-              "(longer --single-support) or lower --step-height", file=sys.stderr)
+    warning = joint_speed_warning(summary["joint_speed"])
+    if warning:
+        print(warning, file=sys.stderr)
     if summary_json == "-":
         print(json.dumps(summary, indent=1))
         return
