@@ -106,6 +106,9 @@ def test_legs_that_cannot_make_the_walk_are_caught_before_the_ik(name, changes, 
     def no_ik(*args, **kwargs):
         raise AssertionError("the IK ran")
 
+    # The library refuses it too, in WholeBodyGenerator.solve before its first IK solve.
+    with pytest.raises(LegReachError):
+        WholeBodyGenerator(description).solve(trajectory)
     monkeypatch.setattr(WholeBodyGenerator, "solve", no_ik)
     flags = ["--step-height", "0.12"] if name == "g1" else ["--com-height", "0.9"]
     assert main(["walk", "--whole-body", "--robot", name, *flags]) == 2

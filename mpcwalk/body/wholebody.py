@@ -41,6 +41,7 @@ from ..errors import MpcwalkError, ParameterError
 from ..trajectory import WalkTrajectory
 from .arm_swing import ArmSwing, UpperBodyTargets, com_height_offsets
 from .placo_urdf import placo_urdf
+from .reach import check_leg_kinematics
 from .robots import ROOT_JOINT, RobotDescription, load_model
 from .wholebody_params import WholeBodyParameters
 
@@ -227,6 +228,8 @@ class WholeBodyGenerator:
             The joint trajectory and the IK's diagnostics.
 
         Raises:
+            LegReachError: If a leg cannot make the walk (checked before the IK, unless
+                ``params.check_legs`` is False).
             MpcwalkError: If placo's QP fails at some sample.
         """
         p, robot = self.params, self.robot
@@ -239,6 +242,8 @@ class WholeBodyGenerator:
         solver.enable_joint_limits(p.joint_limits)
         solver.enable_velocity_limits(p.velocity_limits)
         tasks = self._tasks(solver, trajectory)
+        if p.check_legs:  # before any solve: a walk the legs cannot make is refused, not spiked
+            check_leg_kinematics(self.description, self.model, trajectory, tasks.com_target)
 
         def iterate(count: int, k: int) -> None:
             for _ in range(count):

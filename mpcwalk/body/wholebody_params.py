@@ -55,6 +55,8 @@ class WholeBodyParameters:
             called every sample, the seed's "other plugin".
         joint_limits: Enforce the joint position limits.
         velocity_limits: Enforce the joint velocity limits.
+        check_legs: Check the walk against the legs before the IK
+            (:func:`mpcwalk.body.reach.check_leg_kinematics`), raising ``LegReachError``.
     """
 
     com_weight: float = 100.0
@@ -76,6 +78,7 @@ class WholeBodyParameters:
         default=None, compare=False)
     joint_limits: bool = True
     velocity_limits: bool = True
+    check_legs: bool = True
 
     def __post_init__(self) -> None:
         for name in ("com_weight", "trunk_orientation_weight", "waist_orientation_weight",
