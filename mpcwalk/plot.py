@@ -45,8 +45,8 @@ def plot_time_axes(axes_pair, trajectories: Sequence[WalkTrajectory], labels: Se
 
 
 def plot_footprints(axes, reference: SampledReference, trajectories: Sequence[WalkTrajectory],
-                    labels: Sequence[str]) -> None:
-    """Top view: support polygons, soles, ZMP reference, ZMP and CoM paths."""
+                    labels: Sequence[str], extra_paths: Sequence[tuple[str, np.ndarray, str]] = ()) -> None:
+    """Top view: support polygons, soles, ZMP reference, ZMP and CoM paths, and ``extra_paths``."""
     schedule = reference.schedule
     for phase in schedule.phases:
         colour = "tab:blue" if phase.support_label == "left" else (
@@ -70,6 +70,8 @@ def plot_footprints(axes, reference: SampledReference, trajectories: Sequence[Wa
         axes.plot(trajectory.zmp[:, 0], trajectory.zmp[:, 1], lw=1.6, ls=style, label=f"ZMP ({label})")
         axes.plot(trajectory.com_position[:, 0], trajectory.com_position[:, 1], lw=1.2, ls=style,
                   label=f"CoM ({label})")
+    for label, path, colour in extra_paths:
+        axes.plot(path[:, 0], path[:, 1], lw=1.2, color=colour, label=label)
     axes.set_aspect("equal")
     axes.autoscale_view()
     axes.set_xlabel("x [m]")
@@ -142,6 +144,67 @@ def plot_walk(
     try:
         with atomic_path(path) as temporary:
             figure.savefig(temporary, dpi=110, format=path.suffix.lstrip(".").lower() or None)
+    finally:
+        plt.close(figure)
+    return path
+
+
+#: Colours of the multibody ZMP of the first and second stage in every panel.
+STAGE_COLOURS = ("tab:purple", "tab:green")
+
+
+def plot_wholebody(
+    path: str | Path,
+    reference: SampledReference,
+    trajectory: WalkTrajectory,
+    stages: Sequence[tuple[str, np.ndarray]],
+    title: str = "",
+) -> Path:
+    """The multibody ZMP figure of a whole-body walk (seed Figure 2.9), written atomically.
+
+    Left: the ZMP reference, the cart-table ZMP and each stage's multibody ZMP against time (x, y),
+    then each stage's multibody ZMP error ``|zmp_multibody - zmp_cart_table|`` against time. Right:
+    the top view with the support polygons, the soles and every ZMP path.
+
+    Args:
+        path: Output image file.
+        reference: The ZMP reference of the walk.
+        trajectory: The cart-table walk (first stage): its ZMP is the multibody ZMP's target.
+        stages: ``(label, (K, 2) multibody ZMP [m])`` of each stage.
+        title: Figure title.
+
+    Returns:
+        The path written.
+    """
+    figure = plt.figure(figsize=(14, 9), constrained_layout=True)
+    grid = figure.add_gridspec(3, 2, width_ratios=[1.3, 1.0])
+    axes = [figure.add_subplot(grid[0, 0])]
+    axes += [figure.add_subplot(grid[row, 0], sharex=axes[0]) for row in (1, 2)]
+    time = trajectory.time
+    for index, name in enumerate("xy"):
+        axes[index].plot(time, trajectory.zmp_reference[:, index], label="ZMP reference", **REFERENCE_STYLE)
+        axes[index].plot(time, trajectory.zmp[:, index], lw=1.2, label="cart-table ZMP (target)")
+        for (label, zmp), colour in zip(stages, STAGE_COLOURS):
+            axes[index].plot(time, zmp[:, index], lw=1.4, color=colour, label=label)
+        axes[index].set_ylabel(f"{name} [m]")
+        axes[index].grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize="small")
+    for (label, zmp), colour in zip(stages, STAGE_COLOURS):
+        error = np.linalg.norm(zmp - trajectory.zmp, axis=1)
+        axes[2].plot(time, 100 * error, lw=1.2, color=colour,
+                     label=f"{label}: max {100 * error.max():.2f} cm")
+    axes[2].set_ylabel("|multibody - cart-table ZMP| [cm]")
+    axes[2].set_xlabel("time [s]")
+    axes[2].grid(alpha=0.3)
+    axes[2].legend(loc="best", fontsize="small")
+    plot_footprints(figure.add_subplot(grid[:, 1]), reference, [trajectory], ["cart-table"],
+                    extra_paths=[(label, zmp, c) for (label, zmp), c in zip(stages, STAGE_COLOURS)])
+    if title:
+        figure.suptitle(title)
+    path = Path(path)
+    try:
+        with atomic_path(path) as temporary:
+            figure.savefig(temporary, dpi=100, format=path.suffix.lstrip(".").lower() or None)
     finally:
         plt.close(figure)
     return path

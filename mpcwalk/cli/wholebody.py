@@ -12,7 +12,8 @@ the whole-body stage on a footstep plan. Outputs:
   swing, the fastest joint as a fraction of its URDF velocity limit (a warning on standard error
   when a joint exceeds its limit: the walk is kept and reported, ``within_limits`` false), the
   leg-kinematics margin, and the walking parameters fitted to the robot;
-- ``--plot FILE``: the reference, cart-table and multibody ZMPs against time (seed Fig. 2.9);
+- ``--plot FILE``: the reference, cart-table and multibody ZMPs against time (seed Fig. 2.9), the
+  multibody ZMP error of each stage against time and the top view with the support polygons;
 - ``--html FILE``: a meshcat animation (:mod:`mpcwalk.body.meshcat_export`, no server).
 """
 
@@ -157,32 +158,6 @@ def tracking_errors(model: Any, description: Any, q: np.ndarray,
     return {"foot_error_max": foot, "com_error_max": com, "joint_limit_margin_min": margin}
 
 
-def plot_three_zmps(path: str | Path, time_s: np.ndarray, zmp_reference_xy: np.ndarray,
-                    zmp_cart_table: np.ndarray, zmp_stages: list[tuple[str, np.ndarray]],
-                    title: str = "") -> None:
-    """Reference, cart-table and multibody ZMPs against time, x and y (seed Figure 2.9)."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    from .. import plot  # noqa: F401, PLC0415 (selects the Agg back end)
-
-    figure, axes = plt.subplots(2, 1, sharex=True, figsize=(10, 6.5))
-    for axis, name in enumerate("xy"):
-        axes[axis].plot(time_s, zmp_reference_xy[:, axis], color="0.6", lw=1.0,
-                        label="ZMP reference")
-        axes[axis].plot(time_s, zmp_cart_table[:, axis], lw=1.0, label="cart-table ZMP")
-        for label, zmp in zmp_stages:
-            axes[axis].plot(time_s, zmp[:, axis], lw=1.6, label=label)
-        axes[axis].set_ylabel(f"{name} [m]")
-        axes[axis].grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize="small")
-    axes[1].set_xlabel("time [s]")
-    if title:
-        axes[0].set_title(title)
-    figure.tight_layout()
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
-
-
 def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters,
                   trajectory_generator: TrajectoryGenerator) -> int:
     """Whole-body stage of ``mpcwalk walk``.
@@ -227,7 +202,8 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
     generator = WholeBodyGenerator(description, wb_params)
     if getattr(args, "com_height", None) is None:
         params = replace(params, com_height=generator.standing_com_height())
-    trajectory = trajectory_generator(zmp_reference(plan, params), params)
+    reference = zmp_reference(plan, params)
+    trajectory = trajectory_generator(reference, params)
     leg_margin = check_leg_kinematics(description, generator.model, trajectory)
     first = run_stage(generator, trajectory, bar("first stage"))
     result = two_stage_correction(generator, trajectory, progress=bar("second stage"), first=first) \
@@ -281,8 +257,10 @@ def run_wholebody(args: argparse.Namespace, plan: Any, params: WalkingParameters
             stages = [("multibody ZMP" + (" (first stage)" if result else ""), first.analysis.zmp)]
             if result is not None:
                 stages.append(("multibody ZMP (second stage)", result.second.analysis.zmp))
-            plot_three_zmps(outputs.stage(args.plot), trajectory.time, trajectory.zmp_reference,
-                            trajectory.zmp, stages, title=f"{description.name}: ZMP of the multibody model")
+            from ..plot import plot_wholebody  # noqa: PLC0415
+
+            plot_wholebody(outputs.stage(args.plot), reference, trajectory, stages,
+                           title=f"{description.name}: {plan.step_count} steps, ZMP of the multibody model")
             summary["plot"] = str(args.plot)
         if getattr(args, "html", None):
             from ..body.meshcat_export import write_walk_html  # noqa: PLC0415
