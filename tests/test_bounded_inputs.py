@@ -294,3 +294,17 @@ def test_random_command_scripts_raise_only_mpcwalk_errors(lines):
     for plan in (*session.finished_plans, session.plan):
         if plan is not None:
             assert all(math.isfinite(v) for s in plan.supports for v in (s.x, s.y, s.yaw))
+
+
+def test_automatic_qp_period_picks_a_horizon_that_fits():
+    """Issue 13: a 0.035 s double support; 1.6 s is 45.7 periods, so the horizon is 46 x 0.035 s."""
+    from mpcwalk.com.pipeline import automatic_qp_parameters
+
+    qp, note = automatic_qp_parameters(WalkingParameters(double_support_time=0.035))
+    assert qp.period == pytest.approx(0.035) and qp.horizon_time == pytest.approx(46 * 0.035)
+    assert qp.period_count == 46 and "horizon 1.61 s" in note and "QP period 0.035 s" in note
+    with pytest.raises(ParameterError, match="QP period") as info:
+        automatic_qp_parameters(WalkingParameters(double_support_time=0.035), horizon_time=1.6)
+    assert "1.575 or 1.61" in str(info.value) and "sampling period" not in str(info.value)
+    default, note = automatic_qp_parameters(WalkingParameters(double_support_time=0.1))
+    assert (default.period, default.horizon_time, note) == (0.1, 1.6, None)
