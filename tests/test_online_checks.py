@@ -132,3 +132,22 @@ def test_a_trajectory_of_another_model_or_start_is_refused():
                                                         final_phase_time=1.0))
     with pytest.raises(ReferenceMismatch, match="com_height"):
         check_trajectory_matches(trajectory, other)
+
+
+def test_a_change_within_the_lead_time_is_refused_as_too_late():
+    closing = 320 + 3 * (20 + 140)  # initial phase (the 1.6 s preview time), three steps
+    lead = 0.5  # [s], 100 samples
+    for sample, accepted in ((closing - 100, True), (closing - 99, False)):
+        walker = OnlineWalker(_generator("preview"), ISSUE_PLAN, PARAMS, lead_time=lead)
+        assert walker.reference.schedule.phases[-2].start_sample == closing
+        walker.advance(sample)
+        last = walker.rolling.support(walker.rolling.support_count - 1)
+        step = last.relative(0.2, 0.19 * last.side.other.sign, 0.0, last.side.other)
+        if accepted:
+            walker.append([step])
+            assert walker.rolling.support_count == len(ISSUE_PLAN.supports) + 1
+        else:
+            before = walker.reference
+            with pytest.raises(FootstepError, match="too late"):
+                walker.append([step])
+            assert walker.reference is before

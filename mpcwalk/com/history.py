@@ -89,6 +89,8 @@ def _diagnostics(outputs: list[Any], starts: list[int], fallback_count: int) -> 
         "solve_times": np.array([o.solve_time for o in outputs]),
         "iterations": np.array([o.iterations for o in outputs]),
         "statuses": [o.status for o in outputs],
+        "attempts": [list(getattr(o, "attempts", ())) for o in outputs],
+        "active_rows": np.array([getattr(o, "active_rows", 0) for o in outputs]),
         "fallbacks": {"count": fallback_count, "cycles": fallbacks},
         "cycle_samples": np.array(starts),
     }

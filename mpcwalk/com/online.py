@@ -205,6 +205,9 @@ class OnlineWalker:
         plan: The footsteps known at the start (checked for feasibility).
         params: Walking parameters (the generator's own model must match them).
         limits: Step limits every change is checked against (the defaults if None).
+        lead_time: How far ahead of the next sample a change may start to alter the reference
+            [s] (0: anything not walked yet); a constrained QP needs some (see
+            :class:`~mpcwalk.steps.rolling.RollingReference`).
         history_seconds: Length of the default ring history [s].
         history: Where cycles are recorded (a :class:`~mpcwalk.com.history.RingHistory` of
             ``history_seconds`` if None).
@@ -213,11 +216,12 @@ class OnlineWalker:
 
     def __init__(self, generator: StreamingGenerator, plan: FootstepPlan,
                  params: WalkingParameters | None = None, *, limits: FeasibilityLimits | None = None,
-                 history_seconds: float = 10.0, history: History | None = None,
+                 lead_time: float = 0.0, history_seconds: float = 10.0,
+                 history: History | None = None,
                  on_cycle: Callable[[CycleRecord], None] | None = None):
         self.generator = generator
         self.params = params = params or WalkingParameters()
-        self.rolling = RollingReference(plan, params, limits)
+        self.rolling = RollingReference(plan, params, limits, lead_time)
         self.history = history if history is not None else RingHistory(
             history_seconds, params.sampling_period, generator.cycle_samples)
         self.on_cycle = on_cycle

@@ -23,11 +23,12 @@ long as its swing (phase ``2 j``) has not begun.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import FootstepError
+from ..errors import FootstepError, ParameterError
 from ..params import FeasibilityLimits, WalkingParameters
 from .footsteps import Footstep, FootstepPlan, Side, check_feasibility
 from .reference import ZmpReference, phase_samples, zmp_reference
@@ -76,6 +77,10 @@ class RollingReference:
         plan: The footsteps known at the start (checked with :func:`check_feasibility`).
         params: Walking parameters.
         limits: Step limits every change is checked against.
+        lead_time: A change may not alter the reference (ZMP or feet) of the samples less than
+            this long ahead of the next sample [s]; 0 protects only the samples walked. A
+            constrained QP needs time to move the CoM for a new step: a change that comes too
+            late can leave it without a solution some cycles later.
 
     Attributes:
         reference: The current window as a :class:`~mpcwalk.steps.reference.ZmpReference`
@@ -85,9 +90,12 @@ class RollingReference:
     """
 
     def __init__(self, plan: FootstepPlan, params: WalkingParameters | None = None,
-                 limits: FeasibilityLimits | None = None):
+                 limits: FeasibilityLimits | None = None, lead_time: float = 0.0):
         self.params = params = params or WalkingParameters()
         self.limits = limits or FeasibilityLimits()
+        if not (math.isfinite(lead_time) and lead_time >= 0.0):
+            raise ParameterError("lead_time", lead_time, "finite and >= 0 [s]")
+        self.lead_samples = int(math.ceil(lead_time / params.sampling_period - 1e-9))
         check_feasibility(plan, params, self.limits)
         whole = zmp_reference(plan, params)
         self._phases: list[SupportPhase] = list(whole.schedule.phases)
@@ -172,16 +180,25 @@ class RollingReference:
                                    anchor.start_sample, anchor.zmp_start, self.params)
         pieces = [phase_samples(phase, self.params) for phase in phases]
         zmp, left, right = (np.vstack([piece[i] for piece in pieces]) for i in range(3))
-        # The samples already walked must not change.
-        walked = max(0, sample - anchor.start_sample)
+        # The samples walked, and those less than the lead time ahead, must not change.
         row = anchor.start_sample - self.first_sample
-        old = slice(row, row + walked)
-        changed = walked > len(zmp) or not (
-            np.allclose(zmp[:walked], self._zmp[old], atol=1e-12)
-            and np.allclose(left[:walked], self._left[old], atol=1e-12)
-            and np.allclose(right[:walked], self._right[old], atol=1e-12))
-        if changed:
-            raise self._under_way(first_index, sample)
+        protected = max(0, sample + self.lead_samples - anchor.start_sample)
+        common = min(protected, len(zmp), len(self._zmp) - row)
+        differs = np.zeros(common, dtype=bool)
+        for new, old in ((zmp, self._zmp), (left, self._left), (right, self._right)):
+            differs |= ~np.isclose(new[:common], old[row: row + common], rtol=0.0, atol=1e-12).all(axis=1)
+        changed_at = int(np.argmax(differs)) if differs.any() else common
+        if changed_at < protected and (changed_at < len(zmp) or changed_at < len(self._zmp) - row):
+            changed = anchor.start_sample + changed_at
+            if changed < sample:
+                raise self._under_way(first_index, sample)
+            period = self.params.sampling_period
+            raise FootstepError(
+                first_index,
+                f"at t = {sample * period:.3f} s this change comes too late: it alters the ZMP "
+                f"reference or a foot from t = {changed * period:.3f} s, less than the lead time "
+                f"{self.lead_samples * period:g} s ahead; make it earlier or change a later support",
+            )
         return first_index, steps, phases, (zmp, left, right)
 
     def _under_way(self, first_index: int, sample: int) -> FootstepError:
