@@ -6,7 +6,8 @@ fewer than ``--lookahead`` supports are planned beyond the first open one, the p
 one step (0.15 m forward, turning 4 degrees, so the robot walks in circles); every tenth change
 replaces the last planned step instead. Per window of ``--window`` cycles it reports the
 resident set size (``/proc/self/statm``), the median and 99th percentile of the cycle time (the
-walker's whole cycle: generator, history, window upkeep), the median time of a change and of
+walker's whole cycle: generator, history, window upkeep) in wall-clock and in CPU time (the
+machine may be shared: CPU time is what the cycle costs), the median CPU time of a change and of
 the first cycle after it, and the number of supports so far.
 
 Usage::
@@ -68,8 +69,8 @@ class Planner:
         self.walker, self.lookahead = walker, lookahead
         self.changes = 0
 
-    def maybe_change(self) -> float | None:
-        """Append (or, one time in ten, replace) a step if needed; the change's time [s]."""
+    def maybe_change(self) -> tuple[float, float] | None:
+        """Append (or, one time in ten, replace) a step if needed; its wall and CPU times [s]."""
         walker = self.walker
         rolling = walker.rolling
         count = rolling.support_count
@@ -77,34 +78,41 @@ class Planner:
             return None
         self.changes += 1
         last = rolling.support(count - 1)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         if self.changes % 10 == 0 and count - 1 >= walker.first_open_support():
             walker.replace([next_step(rolling.support(count - 2), variant=1)], count - 1)
         else:
             walker.append([next_step(last)])
-        return time.perf_counter() - start
+        return time.perf_counter() - start, time.process_time() - cpu
 
 
-def soak(generator: str, cycles: int, window: int, lookahead: int, out=None):
-    """Run the soak; yield one row per window."""
+def soak(generator: str, cycles: int, window: int, lookahead: int, changes_out=None):
+    """Run the soak; yield one row per window (and write every change to ``changes_out``)."""
     plan = stepseq([(0, 0.095, 0), (0.15, -0.19, 4), (0.15, 0.19, 4)], PARAMS)
     walker = OnlineWalker(make_generator(generator), plan, PARAMS)
     planner = Planner(walker, lookahead)
     cycle_times = np.empty(window)
-    change_times: list[float] = []
-    after_times: list[float] = []
+    cycle_cpu = np.empty(window)
+    change_times: list[tuple[float, float]] = []
+    after_times: list[tuple[float, float]] = []
     done, started = 0, time.perf_counter()
     while done < cycles:
         for index in range(window):
             change = planner.maybe_change()
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             walker.advance()
-            elapsed = time.perf_counter() - start
-            cycle_times[index] = elapsed
+            elapsed, elapsed_cpu = time.perf_counter() - start, time.process_time() - cpu
+            cycle_times[index], cycle_cpu[index] = elapsed, elapsed_cpu
             if change is not None:
                 change_times.append(change)
-                after_times.append(elapsed)
+                after_times.append((elapsed, elapsed_cpu))
+                if changes_out is not None:
+                    changes_out.write(f"{walker.rolling.support_count},{1e6 * change[0]:.2f},"
+                                      f"{1e6 * change[1]:.2f},{1e6 * elapsed:.2f},"
+                                      f"{1e6 * elapsed_cpu:.2f}\n")
         done += window
+        changes = np.array(change_times).reshape(-1, 2)
+        after = np.array(after_times).reshape(-1, 2)
         row = {
             "cycles": done,
             "walk_time_s": walker.sample * PARAMS.sampling_period,
@@ -112,9 +120,11 @@ def soak(generator: str, cycles: int, window: int, lookahead: int, out=None):
             "rss_mb": rss_mb(),
             "cycle_median_us": 1e6 * float(np.median(cycle_times)),
             "cycle_p99_us": 1e6 * float(np.percentile(cycle_times, 99)),
-            "change_median_us": 1e6 * float(np.median(change_times)) if change_times else math.nan,
-            "after_change_median_us": 1e6 * float(np.median(after_times)) if after_times else math.nan,
-            "changes": len(change_times),
+            "cycle_cpu_median_us": 1e6 * float(np.median(cycle_cpu)),
+            "cycle_cpu_p99_us": 1e6 * float(np.percentile(cycle_cpu, 99)),
+            "change_cpu_median_us": 1e6 * float(np.median(changes[:, 1])) if len(changes) else math.nan,
+            "after_change_cpu_median_us": 1e6 * float(np.median(after[:, 1])) if len(after) else math.nan,
+            "changes": len(changes),
             "wall_s": time.perf_counter() - started,
         }
         change_times.clear()
@@ -129,12 +139,16 @@ def main() -> None:
     parser.add_argument("--window", type=int, default=10_000)
     parser.add_argument("--lookahead", type=int, default=3, help="supports planned ahead")
     parser.add_argument("--csv", help="write the rows to this CSV file")
+    parser.add_argument("--changes-csv", help="write every change (supports, change_us, after_us)")
     args = parser.parse_args()
     rows = []
     writer = None
     stream = open(args.csv, "w", newline="") if args.csv else None
+    changes = open(args.changes_csv, "w") if args.changes_csv else None
+    if changes is not None:
+        changes.write("supports,change_us,change_cpu_us,first_cycle_after_us,first_cycle_after_cpu_us\n")
     try:
-        for row in soak(args.generator, args.cycles, args.window, args.lookahead):
+        for row in soak(args.generator, args.cycles, args.window, args.lookahead, changes):
             rows.append(row)
             if stream is not None:
                 if writer is None:
@@ -145,14 +159,15 @@ def main() -> None:
             print(" ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
                            for k, v in row.items()), flush=True)
     finally:
-        if stream is not None:
-            stream.close()
+        for file in (stream, changes):
+            if file is not None:
+                file.close()
     warm = rows[len(rows) // 10:] if len(rows) >= 10 else rows[1:] or rows
     rss = [r["rss_mb"] for r in warm]
-    p99 = np.array([r["cycle_p99_us"] for r in warm])
+    p99 = np.array([r["cycle_cpu_p99_us"] for r in warm])
     slope = float(np.polyfit(np.arange(len(p99)), p99, 1)[0]) if len(p99) > 1 else 0.0
     print(f"after warm-up: RSS {min(rss):.1f}..{max(rss):.1f} MB (spread {max(rss) - min(rss):.2f} MB); "
-          f"cycle p99 {p99.min():.1f}..{p99.max():.1f} us, trend {slope:+.3f} us per window",
+          f"cycle CPU-time p99 {p99.min():.1f}..{p99.max():.1f} us, trend {slope:+.3f} us per window",
           file=sys.stderr)
 
 
