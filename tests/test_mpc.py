@@ -42,13 +42,13 @@ def test_unconstrained_qp_equals_preview_control_on_a_turning_walk():
     qp_params = QpParameters(period=params.sampling_period, horizon_time=params.preview_time,
                              constrained=False)
     metrics, (preview, qp) = compare_generators(reference, qp_params, return_trajectories=True)
-    assert metrics["com_max_difference"] <= 1e-6
-    assert metrics["zmp_max_difference"] <= 1e-5
+    assert metrics["com_max_difference"] <= 1e-9
+    assert metrics["zmp_max_difference"] <= 1e-9
     # The streamed preview trajectory is PreviewController.run's.
     direct = PreviewController(compute_gains()).run(reference)
     np.testing.assert_allclose(preview.com_position, direct.com_position, atol=1e-12)
-    assert qp.diagnostics["solver"] == "proxsuite"
-    assert set(qp.diagnostics["statuses"]) == {"PROXQP_SOLVED"}
+    assert qp.diagnostics["solver"] == "daqp"
+    assert set(qp.diagnostics["statuses"]) == {"unconstrained"}  # the exact shortcut
 
 
 def test_trajectory_is_the_exact_integration_of_its_jerks():
@@ -91,7 +91,7 @@ def test_twenty_step_walk_every_cycle_solved_warm_equals_cold():
     cycles = len(diagnostics["cycle_times"])
     assert cycles == int(np.ceil(reference.sample_count / 20))
     assert len(diagnostics["statuses"]) == cycles
-    assert set(diagnostics["statuses"]) == {"PROXQP_SOLVED"}
+    assert set(diagnostics["statuses"]) == {"unconstrained", "DAQP_SOLVED"}
     fallbacks = diagnostics["fallbacks"]
     assert fallbacks["count"] == len(fallbacks["cycles"])
     assert all(0 <= c < cycles for c in fallbacks["cycles"])
@@ -113,14 +113,17 @@ def test_steps_too_long_for_the_horizon_raise_no_solution():
         return QpWalkingMpc(ALIGNED, qp_params).run(zmp_reference(plan, ALIGNED))
 
     feasible = walk(0.3)  # a normal step is fine with the same settings
-    assert set(feasible.diagnostics["statuses"]) == {"PROXQP_SOLVED"}
+    assert set(feasible.diagnostics["statuses"]) <= {"unconstrained", "DAQP_SOLVED"}
     with pytest.raises(NoSolutionFound) as caught:
         walk(1.0)
     error = caught.value
-    assert error.status == "PROXQP_PRIMAL_INFEASIBLE"
+    assert error.status == "DAQP_INFEASIBLE"
+    # Every link of the chain failed, and says so: daqp cold, then proxsuite.
+    assert [a.split(":")[0] for a in error.attempts] == ["daqp cold", "proxsuite cold"]
+    assert "PROXQP_PRIMAL_INFEASIBLE" in error.attempts[1]
     assert isinstance(error.cycle, int) and error.cycle > 0
     assert isinstance(error.problem, QpProblem)
-    assert "PRIMAL_INFEASIBLE" in str(error)
+    assert "DAQP_INFEASIBLE" in str(error) and "PRIMAL_INFEASIBLE" in str(error)
 
 
 def test_empty_shrunk_polygons_raise_no_solution():
@@ -128,7 +131,7 @@ def test_empty_shrunk_polygons_raise_no_solution():
     margin = ALIGNED.foot_width / 2 + 0.01  # the single-support polygons are empty
     with pytest.raises(NoSolutionFound) as caught:
         QpWalkingMpc(ALIGNED, QpParameters(zmp_margin=margin)).run(reference)
-    assert caught.value.status == "PROXQP_PRIMAL_INFEASIBLE"
+    assert caught.value.status == "DAQP_INFEASIBLE"
     assert caught.value.problem.C.shape[1] == 32
 
 
@@ -175,4 +178,4 @@ def test_qp_zmp_stays_inside_every_polygon_at_every_sample(params, step_count, s
     qp_params = QpParameters(cost=cost, jerk_weight=1e-3, zmp_margin=margin)
     trajectory = QpWalkingMpc(params, qp_params).run(reference)
     assert zmp_margin(trajectory, reference).min() >= margin - 1e-6
-    assert set(trajectory.diagnostics["statuses"]) == {"PROXQP_SOLVED"}
+    assert set(trajectory.diagnostics["statuses"]) <= {"unconstrained", "DAQP_SOLVED"}

@@ -98,4 +98,4 @@ def test_text_commands_go_to_the_stack():
     with pytest.raises(CommandError):
         walker.apply_command(":comheight 0.7")
     trajectory = walker.run_to_end()
-    assert set(trajectory.diagnostics["statuses"]) == {"PROXQP_SOLVED"}
+    assert set(trajectory.diagnostics["statuses"]) <= {"unconstrained", "DAQP_SOLVED"}

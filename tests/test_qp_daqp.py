@@ -34,8 +34,8 @@ def _walk(name):
 def test_daqp_direct_trajectory_equals_proxsuite(name):
     params, qp_params, reference = _walk(name)
     expected = QpWalkingMpc(params, qp_params).run(reference)
-    controller = QpWalkingMpc(params, QpParameters(**{**qp_params.__dict__,
-                                                      "solver": "daqp-direct"}))
+    controller = QpWalkingMpc(params, QpParameters(**{**qp_params.__dict__, "solver": "daqp-direct",
+                                                      "unconstrained_shortcut": False}))
     assert isinstance(controller.backend, DaqpBackend)
     trajectory = controller.run(reference)
     assert np.abs(trajectory.com_position - expected.com_position).max() <= 1e-6

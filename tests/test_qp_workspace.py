@@ -12,7 +12,9 @@ from mpcwalk.params import WalkingParameters
 from mpcwalk.steps.reference import zmp_reference
 
 ALIGNED = WalkingParameters(single_support_time=0.7, double_support_time=0.1, final_phase_time=1.0)
-SETTINGS = {"cost": "herdt", "jerk_weight": 1e-3, "zmp_margin": 0.02}
+# proxsuite alone, solving every cycle (no shortcut, no other back end in the chain).
+SETTINGS = {"cost": "herdt", "jerk_weight": 1e-3, "zmp_margin": 0.02, "solver": "proxsuite",
+            "unconstrained_shortcut": False, "fallback_solver": "none"}
 
 
 def _box_problem(bound):

@@ -65,3 +65,117 @@ def default_walk(params: WalkingParameters | None = None):
     params = params or bench_parameters()
     plan = stepseq(steps_as_triples([float(v) for v in DEFAULT_STEPS.split()]), params=params)
     return plan, params, zmp_reference(plan, params)
+
+
+#: Sideways CoM velocity error [m/s] given at the start of every single support of the pushed walk.
+#: Issue 10 asked for 0.3 m/s; with the footsteps fixed, 0.25 m/s and more at the start of a
+#: 0.7 s single support cannot be caught (daqp and proxsuite both find the QP infeasible: the
+#: capture point leaves the reach of the next support), so the walk uses 0.2 m/s.
+PUSH_SPEED = 0.2
+
+
+@dataclass(frozen=True)
+class ConstrainedWalk:
+    """A walk on which the QP's constraints bind, for the benchmarks and the cross-checks.
+
+    Attributes:
+        name: Case name (``qp cycle warm (daqp, NAME)`` in ``mpcwalk bench``).
+        params: Walking parameters.
+        qp_params: The QP settings (solver set by the caller).
+        reference: The ZMP reference.
+        pushes: ``{sample: (dvx, dvy)}`` CoM velocity errors [m/s] added to the state of the
+            cycle starting at that sample.
+        note: What the walk is.
+    """
+
+    name: str
+    params: WalkingParameters
+    qp_params: object
+    reference: object
+    pushes: dict
+    note: str
+
+
+def pushed_walk() -> ConstrainedWalk:
+    """The default walk with a 0.3 m/s sideways CoM velocity error at every single support's start.
+
+    The error points away from the support foot, towards the swing foot, so the ZMP has to reach
+    the support sole's inner edge to catch it.
+    """
+    from ..com.mpc import QpParameters
+
+    plan, params, reference = default_walk()
+    pushes = {}
+    for phase in reference.schedule.phases:
+        if phase.support_side is not None:  # a single support
+            side = 1.0 if phase.support_side.value == "right" else -1.0  # towards the swing foot
+            pushes[phase.start_sample] = (0.0, side * PUSH_SPEED)
+    return ConstrainedWalk("pushed", params, QpParameters(), reference, pushes,
+                           f"default walk, {PUSH_SPEED:g} m/s sideways CoM velocity error at the "
+                           "start of every single support")
+
+
+def seed_timing_walk() -> ConstrainedWalk:
+    """The seed's 0.02 s double support at a 0.02 s QP period, on wide turning steps.
+
+    The footsteps of :func:`~mpcwalk.com.qp.examples.example_violating_plan` (0.4 m wide, 0.3 rad
+    turns, 0.6 s single support), on which preview control's ZMP leaves the soles; the QP
+    settings are the command line's for this timing (:func:`automatic_qp_parameters`).
+    """
+    from ..com.pipeline import automatic_qp_parameters
+    from ..com.qp.examples import example_violating_plan
+
+    plan, params = example_violating_plan()
+    reference = zmp_reference(plan, params)
+    qp_params, _ = automatic_qp_parameters(params)
+    return ConstrainedWalk("seed timing", params, qp_params, reference, {},
+                           f"seed's {params.double_support_time:g} s double support, QP period "
+                           f"{qp_params.period:g} s")
+
+
+def velocity_walk() -> ConstrainedWalk | None:
+    """The velocity-driven walk (issue 12) once its module exists, else None.
+
+    Hook: when ``mpcwalk.com.velocity`` provides ``benchmark_walk()`` returning a
+    :class:`ConstrainedWalk`-like object (``name, params, qp_params, reference, pushes, note``),
+    the benchmarks time it with the other constrained walks.
+    """
+    try:
+        from ..com import velocity  # noqa: F401 - optional until issue 12 lands
+    except ImportError:
+        return None
+    factory = getattr(velocity, "benchmark_walk", None)
+    return factory() if factory is not None else None
+
+
+def constrained_walks() -> list[ConstrainedWalk]:
+    """The walks of the constrained benchmark cases (the velocity walk when it exists)."""
+    walks = [pushed_walk(), seed_timing_walk()]
+    velocity = velocity_walk()
+    return walks + ([velocity] if velocity is not None else [])
+
+
+def run_walk(mpc, walk: ConstrainedWalk, record=None):
+    """Run ``mpc`` over the walk's reference, applying its pushes; ``record(state, output)`` each cycle.
+
+    Returns:
+        The list of cycle outputs.
+    """
+    from dataclasses import replace
+
+    import numpy as np
+
+    state, outputs = mpc.initial_state(walk.reference.zmp[0]), []
+    mpc.reset()
+    while state.sample < walk.reference.sample_count:
+        push = walk.pushes.get(state.sample)
+        if push is not None:
+            com = state.com_state.copy()
+            com[1] += np.asarray(push)
+            state = replace(state, com_state=com)
+        output = mpc.cycle(state, walk.reference)
+        if record is not None:
+            record(state, output)
+        outputs.append(output)
+        state = output.state
+    return outputs

@@ -15,12 +15,9 @@ margin ``delta`` (:mod:`mpcwalk.com.qp.constraints`) at the key samples of
 applied for ``m`` sampling periods, integrated exactly, and the problem is solved again from the
 new state.
 
-**Timing rule.** With constraints and ``m > 1``, the double support must last at least one MPC
-period (:meth:`QpWalkingMpc.check_reference` raises :class:`~mpcwalk.errors.ParameterError`
-otherwise): within one period the jerk is constant and the ZMP moves along an almost straight
-line, so crossing the gap between the feet within the seed's 0.02 s double support would take
-CoM accelerations above 10 m/s^2. Use 0.1 s double support with the 0.1 s period (Herdt 2010
-timing), or a period equal to the sampling period for the seed's timing.
+The timing rule (double support at least one MPC period) is :meth:`QpWalkingMpc.check_reference`'s.
+Each cycle first tries the exact unconstrained shortcut, then the fallback chain of
+:mod:`mpcwalk.com.qp.chain` (default back end: :mod:`mpcwalk.com.qp.active_set`).
 
 **Where it equals preview control.** With ``period = T``, ``horizon_time = preview_time``, the
 preview cost and no constraint, the QP's first input is Katayama's optimal increment (Kajita
@@ -32,6 +29,7 @@ polygons at every sample, where preview control's may leave them.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,17 +37,18 @@ import numpy as np
 
 from ..bounds import require_finite
 from ..errors import ParameterError
-from ..geometry import signed_distance_inside
 from ..params import PreviewWeights, WalkingParameters
 from ..steps.reference import ZmpReference
 from ..trajectory import WalkTrajectory
-from .consistency import check_trajectory_matches
+from .comparison import comparison_metrics, zmp_margin
 from .online import CycleOutput, PreviewStreaming, run_generator
 from .preview import PreviewController, compute_gains
+from .qp.chain import DAQP, fallback_route, no_solution, solve_backend, solve_daqp
 from .qp.condensed import CondensedQp
 from .qp.constraints import PolygonTable
 from .qp.examples import example_plan, example_violating_plan, example_violating_reference
 from .qp.factory import make_backend
+from .qp.fast import FastCycle
 from .qp.layout import ReferenceLayout, update_layout
 from .qp.params import ConstraintSampling, CostKind, QpParameters, TerminalCondition
 from .qp.problem import CycleData, herdt_cost, prediction, preview_cost
@@ -136,23 +135,48 @@ class QpWalkingMpc:
         self.condensed = CondensedQp(self.prediction, cost, qp_params,
                                      math.sqrt(params.gravity / params.com_height),
                                      self.sampler.bounds_acceleration)
-        self.backend = make_backend(qp_params.solver, self.condensed, qp_params)
-        if hasattr(self.backend, "configure_preview"):
-            self.backend.configure_preview(self.weights, riccati)
+        self._riccati = riccati
         self._layout: ReferenceLayout | None = None
+        self.fast = FastCycle(self.condensed, self.sampler, qp_params)
+        #: The back ends of the fallback chain (:mod:`mpcwalk.com.qp.chain`), the solver first.
+        self.route = fallback_route(qp_params.solver, qp_params.fallback_solver)
+        self._backends: dict = {}
+        #: The configured solver's back end object (None for ``'daqp'``, solved on the buffers).
+        self.backend = None if qp_params.solver == DAQP else self._backend(qp_params.solver)
         self._mpc_offsets = self.cycle_samples * np.arange(self.period_count + 1)
 
     def describe(self) -> dict[str, Any]:
         """Settings recorded in the trajectory's diagnostics."""
         q = self.qp_params
-        return {"solver": self.backend.name, "period": q.period, "horizon_time": q.horizon_time,
+        return {"solver": self.route[0] if self.backend is None else self.backend.name,
+                "fallback_solvers": self.route[1:], "unconstrained_shortcut": self.fast.shortcut,
+                "kernel": q.kernel, "period": q.period, "horizon_time": q.horizon_time,
                 "cost": q.cost, "constrained": q.constrained, "zmp_margin": q.zmp_margin,
                 "terminal": q.terminal, "constraint_sampling": q.constraint_sampling,
                 "warm_start": q.warm_start}
 
     def reset(self) -> None:
         """Forget the previous solution: the next cycle is solved cold."""
-        self.backend.reset()
+        self.fast.solver.reset()
+        for backend in self._backends.values():
+            backend.reset()
+
+    def _backend(self, name: str):
+        """The back end object ``name`` of the chain (built once)."""
+        backend = self._backends.get(name)
+        if backend is None:
+            backend = self._backends[name] = make_backend(name, self.condensed, self.qp_params)
+            if hasattr(backend, "configure_preview"):
+                backend.configure_preview(self.weights, self._riccati)
+            if self._layout is not None:
+                self._size_workspace(backend, self._layout)
+        return backend
+
+    def _size_workspace(self, backend, layout: ReferenceLayout) -> None:
+        workspace = getattr(backend, "workspace", None)
+        if workspace is not None and self.condensed.constrained:
+            rows = self._row_bound(layout)
+            workspace.row_capacity = max(workspace.row_capacity or 0, rows)
 
     def initial_state(self, com_xy: np.ndarray) -> QpState:
         """The robot at rest with its CoM above ``com_xy`` [m] (as the preview controller)."""
@@ -197,10 +221,10 @@ class QpWalkingMpc:
             self.check_reference(reference)
             self._layout = update_layout(self._layout, reference, self.sampler,
                                          self.prediction.fine_count)
-            workspace = getattr(self.backend, "workspace", None)
-            if workspace is not None and self.condensed.constrained:
-                rows = self._row_bound(self._layout)
-                workspace.row_capacity = max(workspace.row_capacity or 0, rows)
+            layout = self._layout
+            self.fast.prepare(layout.starts - reference.first_sample, layout.table.edge_count)
+            for backend in self._backends.values():
+                self._size_workspace(backend, layout)
         return self._layout
 
     def _row_bound(self, layout: ReferenceLayout) -> int:
@@ -249,8 +273,47 @@ class QpWalkingMpc:
                          table.offsets[end_phase] - margin, limit)
 
     def solve(self, state: QpState, reference: ZmpReference) -> QpSolution:
-        """Solve the QP of one cycle (without advancing)."""
-        return self.backend.solve(self.cycle_data(state, reference), state.cycle)
+        """Solve the QP of one cycle (without advancing).
+
+        The exact shortcut first (status ``'unconstrained'``: the unconstrained optimum
+        satisfies every row, so it is the solution), then the fallback chain of
+        :mod:`mpcwalk.com.qp.chain`. The first jerk's rollout is left in ``self.fast.buffers``.
+
+        Raises:
+            NoSolutionFound: If every link of the chain failed (``error.attempts`` lists them).
+        """
+        start = time.perf_counter()
+        layout = self._layout
+        if layout is None or layout.reference is not reference:
+            layout = self._reference_layout(reference)
+        fast, table = self.fast, layout.table
+        com_state, previous = state.com_state, state.previous_jerk
+        # Rows of a windowed reference start at reference.first_sample (online walking).
+        smallest = fast.evaluate(state.sample - reference.first_sample, com_state, previous,
+                                 reference.zmp, table, fast.starts_rows, layout.norm_sums)
+        if fast.shortcut and smallest >= -fast.tolerance:
+            for backend in self._backends.values():  # their warm start would be stale
+                backend.reset()
+            fast.solver.reset()
+            return fast.unconstrained_solution(start)
+        attempts: list[str] = []
+        data = None
+        for position, name in enumerate(self.route):
+            if name == DAQP:
+                solution = solve_daqp(fast, state.sample, table.normals, com_state, previous,
+                                      self.qp_params.warm_start, attempts, start)
+            else:
+                data = data or self.cycle_data(state, reference)
+                solution = solve_backend(self._backend(name), data, state.cycle, position > 0,
+                                         attempts)
+                if solution is not None:
+                    fast.set_jerks(solution.jerks, com_state)
+            if solution is not None:
+                return solution
+        first = next(a for a in attempts if a.startswith(self.route[0]))
+        status = first.split(": ", 1)[1].split(" ", 1)[0]
+        problem = self.condensed.build(data or self.cycle_data(state, reference))
+        raise no_solution(attempts, status, state.cycle, problem)
 
     def cycle(self, state: QpState, reference: ZmpReference) -> CycleOutput:
         """One control cycle: solve, then apply the first jerk for ``m`` sampling periods.
@@ -260,21 +323,23 @@ class QpWalkingMpc:
             diagnostics.
 
         Raises:
-            NoSolutionFound: If the QP of this cycle has no solution, even solved cold.
+            NoSolutionFound: If the QP of this cycle has no solution, even on the fallbacks.
         """
         if not np.isfinite(state.com_state).all():
             require_finite("state.com_state", state.com_state)
         solution = self.solve(state, reference)
         jerk = solution.jerks[0]
         m = self.cycle_samples
-        pred = self.prediction
-        fine = (np.einsum("jab,bd->jad", pred.state_from_state[:m], state.com_state)
-                + pred.state_from_input[:m, :, 0, None] * jerk)
-        states = np.concatenate([state.com_state[None], fine[:-1]])
-        next_state = QpState(fine[-1], jerk.copy(), state.sample + m, state.cycle + 1)
-        return CycleOutput(next_state, states, np.repeat(jerk[None], m, axis=0),
-                           solution.cycle_time, solution.status, solution.fell_back,
-                           solution.build_time, solution.solve_time, solution.iterations)
+        fine = self.fast.buffers.fine
+        states = np.empty((m, 3, 2))
+        states[0] = state.com_state
+        states[1:] = fine[:-1]
+        jerks = np.empty((m, 2))
+        jerks[:] = jerk
+        next_state = QpState(fine[-1].copy(), jerk.copy(), state.sample + m, state.cycle + 1)
+        return CycleOutput(next_state, states, jerks, solution.cycle_time, solution.status,
+                           solution.fell_back, solution.build_time, solution.solve_time,
+                           solution.iterations, solution.attempts, solution.active_rows)
 
     def run(self, reference: ZmpReference, initial: QpState | None = None) -> WalkTrajectory:
         """The whole walk: cycles from rest above ``reference.zmp[0]`` to the last sample.
@@ -286,51 +351,6 @@ class QpWalkingMpc:
         self.reset()
         require_finite("reference.zmp", reference.zmp)
         return run_generator(self, reference, initial)
-
-
-def zmp_margin(trajectory: WalkTrajectory, reference: ZmpReference) -> np.ndarray:
-    """``(K,)`` signed distance [m] from the ZMP to its support polygon's boundary, positive inside.
-
-    Raises:
-        ReferenceMismatch: Unless the trajectory was sampled on this reference (same samples,
-            same model).
-    """
-    check_trajectory_matches(trajectory, reference)
-    margins = np.empty(trajectory.sample_count)
-    for index, phase in enumerate(reference.schedule.phases):
-        rows = np.flatnonzero(reference.phase_index[: trajectory.sample_count] == index)
-        if len(rows):
-            margins[rows] = signed_distance_inside(trajectory.zmp[rows], phase.polygon)
-    return margins
-
-
-def _metrics(trajectory: WalkTrajectory, reference: ZmpReference) -> dict[str, float]:
-    times = np.asarray(trajectory.diagnostics.get("cycle_times", [np.nan]))
-    return {
-        "zmp_tracking_max": float(trajectory.zmp_tracking_error.max()),
-        "zmp_margin_min": float(zmp_margin(trajectory, reference).min()),
-        "cycle_time_median": float(np.median(times)),
-        "cycle_time_p99": float(np.percentile(times, 99)),
-    }
-
-
-def comparison_metrics(preview: WalkTrajectory, qp: WalkTrajectory,
-                       reference: ZmpReference) -> dict[str, Any]:
-    """The ``compare`` figures of two trajectories of the same reference.
-
-    See :func:`compare_generators` for the keys.
-
-    Raises:
-        ReferenceMismatch: Unless both trajectories were sampled on ``reference``.
-    """
-    check_trajectory_matches(preview, reference)
-    check_trajectory_matches(qp, reference)
-    return {
-        "preview": _metrics(preview, reference),
-        "qp": _metrics(qp, reference),
-        "com_max_difference": float(np.max(np.abs(preview.com_position - qp.com_position))),
-        "zmp_max_difference": float(np.max(np.abs(preview.zmp - qp.zmp))),
-    }
 
 
 def compare_generators(reference: ZmpReference,

@@ -44,6 +44,9 @@ class CycleOutput:
         build_time: Time to build the problem [s].
         solve_time: Time in the solver [s].
         iterations: Solver iterations (0 when not applicable).
+        attempts: The solves of the cycle's fallback chain (:mod:`mpcwalk.com.qp.chain`), empty
+            when no solver was called (preview control, the QP's unconstrained shortcut).
+        active_rows: Constraint rows active at the cycle's solution.
     """
 
     state: Any
@@ -55,6 +58,8 @@ class CycleOutput:
     build_time: float = 0.0
     solve_time: float = 0.0
     iterations: int = 0
+    attempts: tuple[str, ...] = ()
+    active_rows: int = 0
 
 
 class StreamingGenerator(Protocol):
@@ -145,6 +150,8 @@ class _Recorder:
             "solve_times": np.array([o.solve_time for o in outputs]),
             "iterations": np.array([o.iterations for o in outputs]),
             "statuses": [o.status for o in outputs],
+            "attempts": [list(o.attempts) for o in outputs],
+            "active_rows": np.array([o.active_rows for o in outputs]),
             "fallbacks": {"count": len(fallbacks), "cycles": fallbacks},
             "cycle_samples": np.array(self.cycle_starts),
             "samples_per_cycle": self.generator.cycle_samples,

@@ -72,7 +72,9 @@ class QpsolversBackend(CondensedBackend):
                 "'proxsuite', 'casadi' or an installed qpsolvers back end: "
                 f"{', '.join(qpsolvers.available_solvers)} (pip install 'mpcwalk[solvers]')",
             )
-        self.name = solver
+        #: qpsolvers' name of the back end, and the name in diagnostics (``'qpsolvers:proxqp'``:
+        #: proxsuite called through qpsolvers, a new problem every cycle, unlike ``'proxsuite'``).
+        self.qpsolvers_name, self.name = solver, f"qpsolvers:{solver}"
         self._qpsolvers = qpsolvers
 
     def solve(self, cycle: CycleData, index: int | None = None) -> QpSolution:
@@ -80,16 +82,16 @@ class QpsolversBackend(CondensedBackend):
         start = time.perf_counter()
         problem = self.condensed.build(cycle)
         as_qpsolvers = problem.to_qpsolvers()
-        if self.name not in self._qpsolvers.dense_solvers:  # hand sparse solvers CSC matrices
+        if self.qpsolvers_name not in self._qpsolvers.dense_solvers:  # hand sparse solvers CSC matrices
             as_qpsolvers = _sparse(as_qpsolvers)
         build_time = time.perf_counter() - start
-        settings = QPSOLVERS_SETTINGS.get(self.name, {})
+        settings = QPSOLVERS_SETTINGS.get(self.qpsolvers_name, {})
         guess = self.guess(cycle) if self.qp_params.warm_start else None
         attempts = [guess[0], None] if guess is not None else [None]
         rejected = ""
         for initvals in attempts:
             try:
-                result = self._qpsolvers.solve_problem(as_qpsolvers, solver=self.name,
+                result = self._qpsolvers.solve_problem(as_qpsolvers, solver=self.qpsolvers_name,
                                                        initvals=initvals, **settings)
                 x = result.x if result.found else None
             except Exception as error:  # a back end may raise on a hard problem
@@ -106,7 +108,7 @@ class QpsolversBackend(CondensedBackend):
                 return self._keep(cycle, solution)
             reason = why if status != "SOLVER_ERROR" else reason
             rejected = f"{status} ({reason})"
-        raise NoSolutionFound(f"{self.name.upper()}_{status}", index, problem, rejected)
+        raise NoSolutionFound(f"{self.qpsolvers_name.upper()}_{status}", index, problem, rejected)
 
 
 def _sparse(problem):

@@ -228,3 +228,4 @@ def terminal_rows(maps: ConstraintMaps, cycle: CycleData, terminal: TerminalCond
         matrix = np.hstack([normals[:, :1] * row, normals[:, 1:] * row])
         return *empty, matrix, cycle.terminal_offsets - normals @ free_dcm
     return *empty, *empty
+

@@ -70,8 +70,8 @@ class DaqpBackend(CondensedBackend):
 
     def _rows(self, problem: QpProblem):
         """``(A, bupper, blower)`` of DAQP: equality rows first, then the inequality rows."""
-        if not len(problem.b):
-            return problem.C, np.array(problem.u), np.array(problem.l)
+        if not len(problem.b):  # DAQP takes writable buffers (the empty rows are read-only)
+            return np.array(problem.C), np.array(problem.u), np.array(problem.l)
         rows = np.vstack([problem.A, problem.C])
         return (rows, np.concatenate([problem.b, problem.u]),
                 np.concatenate([problem.b, problem.l]))
@@ -123,7 +123,7 @@ class DaqpBackend(CondensedBackend):
         shape = (problem.H.shape[0], len(problem.b), len(problem.u))
         guess = self.guess(cycle) if self.qp_params.warm_start else None
         rejected = ""
-        if self._model is not None and shape == self._shape:
+        if self._model is not None and shape == self._shape and shape[1] + shape[2] > 0:
             model = self._model
             # The Hessian is constant: its factorisation is kept.
             flag = model.update(f=problem.g, A=rows, bupper=upper, blower=lower,

@@ -20,7 +20,14 @@ def solver_names() -> list[str]:
 
 
 def make_backend(solver: str, condensed: CondensedQp, qp_params: QpParameters):
-    """The back end named ``solver``: ``'proxsuite'``, ``'casadi'``, ``'daqp-direct'``, qpsolvers'."""
+    """The back end named ``solver``: ``'proxsuite'``, ``'casadi'``, ``'daqp-direct'``, qpsolvers'.
+
+    ``'daqp'`` (the default of :class:`QpParameters`) is not built here: the controller solves it
+    on its own buffers (:mod:`mpcwalk.com.qp.fast`); ``'qpsolvers:NAME'`` names a qpsolvers back
+    end explicitly (``'qpsolvers:daqp'``).
+    """
+    if solver.startswith("qpsolvers:"):
+        return QpsolversBackend(condensed, qp_params, solver.split(":", 1)[1])
     if solver == "proxsuite":
         return ProxsuiteBackend(condensed, qp_params)
     if solver == "casadi":

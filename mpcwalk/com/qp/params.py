@@ -89,9 +89,19 @@ class QpParameters:
         max_com_acceleration: Bound on each axis' CoM acceleration [m/s^2] (``key_samples``
             with ``m > 1`` only); it sets the polygon shrink between key samples.
         terminal: ``'none'``, ``'capture_point'`` or ``'stop'``, see :class:`TerminalCondition`.
-        solver: ``'proxsuite'`` (persistent dense workspace), ``'casadi'`` (sparse multiple
-            shooting through ``casadi.conic``), ``'daqp-direct'`` (a persistent ``daqp.Model``,
-            :mod:`mpcwalk.com.qp.daqp_backend`) or the name of any installed qpsolvers back end.
+        solver: ``'daqp'`` (default: a stateless ``daqp.solve`` of the deviation QP on
+            preallocated buffers, :mod:`mpcwalk.com.qp.active_set`), ``'proxsuite'`` (persistent
+            dense workspace), ``'casadi'`` (sparse multiple shooting through ``casadi.conic``),
+            ``'daqp-direct'`` (a persistent ``daqp.Model``, :mod:`mpcwalk.com.qp.daqp_backend`)
+            or any installed qpsolvers back end, by its name or as ``'qpsolvers:NAME'``
+            (``'qpsolvers:daqp'`` is daqp through qpsolvers).
+        fallback_solver: The back end the fallback chain tries after the solver's warm and cold
+            solves failed: ``'auto'`` (proxsuite after daqp, daqp after any other), a solver
+            name, or ``'none'``.
+        unconstrained_shortcut: Skip the solver when the unconstrained optimum satisfies every
+            row (then it is the solution; status ``'unconstrained'``).
+        kernel: ``'numba'`` (compiled) or ``'numpy'`` (the reference) for the cycle's affine maps
+            and rows (:mod:`mpcwalk.com.qp.affine`).
         casadi_plugin: casadi QP plugin used when ``solver == 'casadi'``: ``'qrqp'`` (default,
             casadi's own active-set solver), ``'qpoases'``, ``'osqp'``, ``'proxqp'``, ...
         warm_start: Warm-start each cycle from the shifted previous solution (primal and dual).
@@ -120,7 +130,10 @@ class QpParameters:
     points_per_period: int = 2
     max_com_acceleration: float = 4.0
     terminal: str = "none"
-    solver: str = "proxsuite"
+    solver: str = "daqp"
+    fallback_solver: str = "auto"
+    unconstrained_shortcut: bool = True
+    kernel: str = "numba"
     casadi_plugin: str = "qrqp"
     warm_start: bool = True
     eps_abs: float = 1e-9
@@ -157,8 +170,11 @@ class QpParameters:
         )
         if self.cost == CostKind.HERDT.value and self.jerk_weight + self.zmp_centering_weight == 0:
             raise ParameterError("jerk_weight", self.jerk_weight, "jerk or ZMP weight must be > 0")
-        if not isinstance(self.solver, str) or not self.solver:
-            raise ParameterError("solver", self.solver, "a solver name such as 'proxsuite'")
+        for name in ("solver", "fallback_solver"):
+            if not isinstance(getattr(self, name), str) or not getattr(self, name):
+                raise ParameterError(name, getattr(self, name), "a solver name such as 'daqp'")
+        if self.kernel not in ("numba", "numpy"):
+            raise ParameterError("kernel", self.kernel, "'numba' or 'numpy'")
 
     @property
     def period_count(self) -> int:

@@ -217,6 +217,13 @@ class LeastSquaresCost:
     def _gradient_terms(self) -> tuple:
         return tuple(self.gradient_map @ term for term in self._offset_terms)
 
+    def gradient_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(G_s, g_p, G_r, g_0)``: ``g = G_s x(k) + g_p u_{-1} + G_r p_ref + g_0`` per axis.
+
+        Shapes ``(N, 3)``, ``(N,)``, ``(N, N + 1)`` and ``(N, 2)`` (the constant differs by axis).
+        """
+        return self._gradient_terms
+
     def value(self, variables: np.ndarray, cycle: CycleData) -> float:
         """Cost of ``(N, 2)`` decision variables (both axes)."""
         residual = self.matrix @ variables + self.residual_offset(cycle)

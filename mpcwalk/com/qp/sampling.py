@@ -68,6 +68,18 @@ class KeySampler:
         """Fine steps constrained in every cycle with key samples: MPC samples and inner points."""
         return self._grid
 
+    @property
+    def adds_phase_boundaries(self) -> bool:
+        """Whether the last and first sample of every phase in the horizon are constrained."""
+        return self.bounds_acceleration
+
+    @property
+    def grid(self) -> np.ndarray:
+        """Fine steps constrained in every cycle, whatever the phases (sorted, 1-based)."""
+        if self.bounds_acceleration:
+            return self._grid.copy()
+        return self.steps(0, np.zeros(0, dtype=int))
+
     def capacity(self, phase_starts: np.ndarray) -> int:
         """Largest number of constrained samples in one cycle for phases starting at ``phase_starts``."""
         if self.strategy is ConstraintSampling.EVERY_SAMPLE:
@@ -126,3 +138,4 @@ class KeySampler:
         right = np.concatenate([inside[1:], [0]])
         longest = np.maximum(inside, right) * self.sampling_period
         return longest**2 / 8.0
+

@@ -29,6 +29,9 @@ class QpSolution:
         iterations: Solver iterations of the kept solve (0 when unknown).
         primal_residual: Largest constraint violation [m].
         dual_residual: Relative dual residual ``|Hx + g + A^T y + C^T z| / scale``.
+        attempts: Every solve of the cycle's fallback chain, in order (``"daqp warm: DAQP_SOLVED"``,
+            ...); empty for the exact unconstrained shortcut.
+        active_rows: Rows active at the solution (0 when unknown or for the shortcut).
     """
 
     found: bool
@@ -45,6 +48,8 @@ class QpSolution:
     iterations: int = 0
     primal_residual: float = 0.0
     dual_residual: float = 0.0
+    attempts: tuple[str, ...] = ()
+    active_rows: int = 0
 
     @property
     def cycle_time(self) -> float:

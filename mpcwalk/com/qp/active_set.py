@@ -1,0 +1,250 @@
+"""The default back end: a stateless ``daqp.solve`` on the deviation QP, in preallocated buffers.
+
+When the unconstrained optimum ``w*`` violates a row (:mod:`mpcwalk.com.qp.affine`), the cycle's QP
+is solved in the deviation ``d = w - w*``:
+
+.. math::
+
+    \\min_d \\tfrac12 |d|^2 \\quad \\text{s.t.} \\quad l_r - C_r w^* \\le C_r d \\le u_r - C_r w^*
+
+(the Hessian is the identity, the linear term zero; the bounds are the rows' slacks). Every
+finite row is written once into buffers sized for the reference (:func:`fill_rows_numpy`, or the
+compiled :func:`~mpcwalk.com.qp.kernels.fill_rows`). DAQP is handed only a *working subset*: the
+rows violated or active at ``d = 0`` (plus, warm, the rows active in the previous cycle, with
+DAQP's ``sense`` marking them active). After each solve every row is evaluated at ``d``; rows
+it violates join the subset and DAQP solves again (constraint generation). The result is the
+exact solution of the whole QP: it satisfies every row, and its KKT conditions with the subset's
+multipliers (zero elsewhere) are those of the whole problem. Each is checked: primal
+feasibility of every row, stationarity ``d + C_W^T lambda = 0``, the multipliers' signs and
+complementarity.
+
+A solve that fails (DAQP's exit flag, or the check) is reported in the attempt list; the cycle
+then tries again cold (no previous active set), then another back end
+(:meth:`~mpcwalk.com.mpc.QpWalkingMpc.solve`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .affine import AffineCycle, CycleBuffers
+from .daqp_backend import daqp_status
+
+#: DAQP's ``sense`` bits: active (used as warm start), and the lower bound for two-sided rows.
+ACTIVE, LOWER = 1, 2
+#: Key of the capture-point rows (``-(1 << 40) - edge``): the terminal rows keep their key.
+CAPTURE_KEY = -(1 << 40)
+
+
+def fill_rows_numpy(affine: AffineCycle, sample: int, out: CycleBuffers, normals: np.ndarray,
+                    rows: np.ndarray, upper: np.ndarray, lower: np.ndarray, keys: np.ndarray) -> int:
+    """Write the finite rows of the deviation QP (reference implementation); return their count.
+
+    Rows in order: ZMP rows ``(s, e)`` with a finite slack (key ``(k + j_s) * 16 + e``), the
+    acceleration rows of the x then y axis at the MPC samples (two-sided; key
+    ``-((k + i m) * 2 + axis) - 1``), the capture-point rows (key ``-(1 << 40) - e``).
+    """
+    n = affine.period_count
+    count, _, end_phase = (int(v) for v in out.scalars)
+    slack = out.slack[:count]
+    finite = np.isfinite(slack)
+    s_index, e_index = np.nonzero(finite)
+    total = len(s_index)
+    steps, phases = out.steps[:count][s_index], out.phases[:count][s_index]
+    zmp_rows = affine.zmp_input[steps - 1]
+    row_normals = normals[phases, e_index]
+    rows[:total, :n] = row_normals[:, :1] * zmp_rows
+    rows[:total, n: 2 * n] = row_normals[:, 1:] * zmp_rows
+    upper[:total], lower[:total] = slack[finite], -np.inf
+    keys[:total] = (sample + steps) * 16 + e_index
+    if affine.bounds_acceleration:
+        block = rows[total: total + 2 * n]
+        block[:] = 0.0
+        block[:n, :n] = block[n:, n:] = affine.acceleration_input
+        upper[total: total + 2 * n] = out.acceleration_slack[0].T.reshape(-1)
+        lower[total: total + 2 * n] = -out.acceleration_slack[1].T.reshape(-1)
+        mpc = sample + affine.samples_per_period * np.arange(1, n + 1)
+        keys[total: total + 2 * n] = -(np.concatenate([mpc * 2, mpc * 2 + 1])) - 1
+        total += 2 * n
+    if affine.capture_point:
+        capture = out.capture_slack
+        edges = np.flatnonzero(np.isfinite(capture))
+        size = len(edges)
+        edge_normals = normals[end_phase, edges]
+        rows[total: total + size, :n] = edge_normals[:, :1] * affine.capture_input
+        rows[total: total + size, n: 2 * n] = edge_normals[:, 1:] * affine.capture_input
+        upper[total: total + size], lower[total: total + size] = capture[edges], -np.inf
+        keys[total: total + size] = CAPTURE_KEY - edges
+        total += size
+    return total
+
+
+@dataclass
+class RowBuffers:
+    """The deviation QP's rows and DAQP's arrays, allocated once per reference (grown if needed)."""
+
+    rows: np.ndarray
+    upper: np.ndarray
+    lower: np.ndarray
+    keys: np.ndarray
+    values: np.ndarray
+    sub_rows: np.ndarray
+    sub_upper: np.ndarray
+    sub_lower: np.ndarray
+    sense: np.ndarray
+    hessian: np.ndarray
+    linear: np.ndarray
+
+    @classmethod
+    def allocate(cls, capacity: int, variables: int) -> RowBuffers:
+        """Buffers for ``capacity`` rows on ``variables`` decision variables."""
+        hessian = np.eye(variables)
+        return cls(np.zeros((capacity, variables)), np.zeros(capacity), np.zeros(capacity),
+                   np.zeros(capacity, dtype=np.int64), np.zeros(capacity),
+                   np.zeros((capacity, variables)), np.zeros(capacity), np.zeros(capacity),
+                   np.zeros(capacity, dtype=np.int32), hessian, np.zeros(variables))
+
+    @property
+    def capacity(self) -> int:
+        """Rows the buffers hold."""
+        return len(self.upper)
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One solve of the chain: which back end and start, its status, whether it was kept."""
+
+    solver: str
+    start: str
+    status: str
+    ok: bool
+    reason: str = ""
+
+    def __str__(self) -> str:
+        text = f"{self.solver} {self.start}: {self.status}"
+        return text + (f" ({self.reason})" if self.reason and not self.ok else "")
+
+
+@dataclass(frozen=True)
+class DeviationResult:
+    """A checked deviation ``d`` (``(2 N,)``, x then y) and its diagnostics."""
+
+    ok: bool
+    deviation: np.ndarray | None
+    status: str
+    reason: str
+    iterations: int
+    active_keys: np.ndarray
+    active_signs: np.ndarray
+    primal_residual: float
+    dual_residual: float
+
+
+class DeviationSolver:
+    """Constraint generation over DAQP's stateless ``solve`` (module docstring).
+
+    Args:
+        eps_abs: DAQP's primal tolerance, and the violation above which a row joins the subset.
+        max_iter: DAQP's iteration limit per solve.
+        residual_tolerance: Tolerance of the independent check (violation [m], stationarity).
+    """
+
+    name = "daqp"
+
+    def __init__(self, eps_abs: float, max_iter: int, residual_tolerance: float):
+        import daqp
+
+        self.solve_function = daqp.solve  # replaced in tests to inject failures
+        self.eps_abs, self.max_iter, self.tolerance = eps_abs, max_iter, residual_tolerance
+        self.active_keys = np.zeros(0, dtype=np.int64)
+        self.active_signs = np.zeros(0)
+
+    def reset(self) -> None:
+        """Forget the previous active set."""
+        self.active_keys = np.zeros(0, dtype=np.int64)
+
+    def solve(self, buffers: RowBuffers, total: int, warm: bool) -> DeviationResult:
+        """Solve the deviation QP of the ``total`` rows in ``buffers``."""
+        rows, upper, lower = buffers.rows[:total], buffers.upper[:total], buffers.lower[:total]
+        tolerance = self.eps_abs
+        subset = (upper < tolerance) | (lower > -tolerance)
+        sense_of = {}
+        if warm and len(self.active_keys):
+            keys = buffers.keys[:total]
+            previous = np.isin(keys, self.active_keys)
+            if previous.any():
+                subset |= previous
+                order = np.argsort(self.active_keys)
+                where = np.searchsorted(self.active_keys, keys[previous], sorter=order)
+                signs = self.active_signs[order[np.minimum(where, len(order) - 1)]]
+                sense_of = dict(zip(np.flatnonzero(previous).tolist(), signs.tolist()))
+        working = np.flatnonzero(subset)
+        iterations = 0
+        values = buffers.values[:total]
+        for _ in range(total + 1):
+            size = len(working)
+            sub_rows = buffers.sub_rows[:size]
+            np.take(buffers.rows, working, axis=0, out=sub_rows)
+            np.take(buffers.upper, working, out=buffers.sub_upper[:size])
+            np.take(buffers.lower, working, out=buffers.sub_lower[:size])
+            sense = buffers.sense[:size]
+            sense[:] = 0
+            for position, row in enumerate(working.tolist()):
+                sign = sense_of.get(row)
+                if sign is not None:
+                    sense[position] = ACTIVE | (LOWER if sign < 0 else 0)
+            x, _, exitflag, info = self.solve_function(
+                buffers.hessian, buffers.linear, sub_rows, buffers.sub_upper[:size],
+                buffers.sub_lower[:size], sense, primal_tol=self.eps_abs, iter_limit=self.max_iter)
+            iterations += int(info["iterations"])
+            status = daqp_status(exitflag)
+            if exitflag != 1:
+                return self._failed(status, f"status {status}", iterations)
+            d = np.asarray(x, dtype=float)
+            np.dot(rows, d, out=values)
+            violated = np.flatnonzero((values - upper > tolerance) | (lower - values > tolerance))
+            if not len(violated):
+                return self._check(buffers, total, working, d, np.asarray(info["lam"], float),
+                                   status, iterations)
+            sense_of = {row: sign for row, sign in zip(working.tolist(), np.sign(info["lam"]).tolist())
+                        if sign}
+            working = np.union1d(working, violated)
+        return self._failed("DAQP_SUBSET_LIMIT", "constraint generation did not settle", iterations)
+
+    def _failed(self, status: str, reason: str, iterations: int) -> DeviationResult:
+        empty = np.zeros(0)
+        return DeviationResult(False, None, status, reason, iterations, empty.astype(np.int64), empty,
+                               np.inf, np.inf)
+
+    def _check(self, buffers: RowBuffers, total: int, working: np.ndarray, d: np.ndarray,
+               lam: np.ndarray, status: str, iterations: int) -> DeviationResult:
+        """Primal feasibility of every row, stationarity, multiplier signs, complementarity."""
+        values, upper, lower = buffers.values[:total], buffers.upper[:total], buffers.lower[:total]
+        primal = float(max(np.max(values - upper, initial=0.0), np.max(lower - values, initial=0.0)))
+        sub_rows = buffers.sub_rows[: len(working)]
+        stationarity = d + sub_rows.T @ lam
+        scale = max(1.0, float(np.abs(d).max(initial=0.0)), float(np.abs(lam).max(initial=0.0)))
+        dual = float(np.abs(stationarity).max(initial=0.0)) / scale
+        value = values[working]
+        gap_upper = np.where(lam > 0, np.abs(upper[working] - value), 0.0)
+        gap_lower = np.where(lam < 0, np.abs(value - lower[working]), 0.0)
+        complementarity = float(max(gap_upper.max(initial=0.0), gap_lower.max(initial=0.0)))
+        tolerance = self.tolerance
+        reason = ""
+        if primal > tolerance:
+            reason = f"constraint violation {primal:.3g} > {tolerance:g}"
+        elif dual > tolerance:
+            reason = f"stationarity residual {dual:.3g} > {tolerance:g}"
+        elif complementarity > tolerance:
+            reason = f"active row off its bound by {complementarity:.3g} > {tolerance:g}"
+        active = lam != 0
+        keys = buffers.keys[working][active]
+        return DeviationResult(not reason, d, status, reason, iterations, keys, np.sign(lam[active]),
+                               primal, dual)
+
+    def keep(self, result: DeviationResult) -> None:
+        """Remember the active set of a kept result for the next warm start."""
+        self.active_keys, self.active_signs = result.active_keys, result.active_signs
+

@@ -1,0 +1,230 @@
+"""The cycle's hot loops compiled by numba: the same arithmetic as the numpy references.
+
+:func:`evaluate` is :func:`mpcwalk.com.qp.affine.evaluate_numpy` (the unconstrained optimum, its
+jerks and rollout, every row's slack) and :func:`fill_rows` writes the finite rows of the
+deviation QP (:mod:`mpcwalk.com.qp.active_set`) into preallocated buffers. Both take plain arrays
+and write into buffers, so that a cycle allocates none of its large arrays. The numpy functions
+stay the reference: tests/test_qp_fast.py checks that both agree to 1e-12. Compiled functions are
+cached on disk by numba (``cache=True``): the first import on a machine compiles them, about two
+seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .affine import AffineCycle, CycleBuffers
+
+
+@njit(cache=True, nogil=True)
+def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variables_constant,
+              zmp, zmp_constant, acceleration, acceleration_constant, capture, capture_constant,
+              jerks, jerks_constant, fine_from_state, fine_from_jerk, grid, flags, numbers,
+              phase_index, starts, normals, offsets, norm_sums, q, out_variables, out_jerks,
+              out_fine, out_steps, out_phases, out_zmp, out_slack, out_acceleration_slack,
+              out_capture_slack, out_scalars):  # pragma: no cover - compiled
+    n = variables.shape[0]
+    m = fine_from_state.shape[0]
+    inputs = n + 5
+    last = zmp_reference.shape[0] - 1
+    add_boundaries, bounds_acceleration, capture_point, constrained = (
+        flags[0], flags[1], flags[2], flags[3])
+    sampling_period, max_acceleration, margin = numbers[0], numbers[1], numbers[2]
+    for d in range(2):
+        q[0, d], q[1, d], q[2, d] = com_state[0, d], com_state[1, d], com_state[2, d]
+        q[3, d] = previous_jerk[d]
+    for i in range(n + 1):
+        row = min(sample + m * i, last)
+        q[4 + i, 0], q[4 + i, 1] = zmp_reference[row, 0], zmp_reference[row, 1]
+    for i in range(n):
+        a0, a1, b0, b1 = variables_constant[i, 0], variables_constant[i, 1], jerks_constant[i, 0], (
+            jerks_constant[i, 1])
+        for c in range(inputs):
+            a0 += variables[i, c] * q[c, 0]
+            a1 += variables[i, c] * q[c, 1]
+            b0 += jerks[i, c] * q[c, 0]
+            b1 += jerks[i, c] * q[c, 1]
+        out_variables[i, 0], out_variables[i, 1] = a0, a1
+        out_jerks[i, 0], out_jerks[i, 1] = b0, b1
+    for j in range(m):
+        for a in range(3):
+            for d in range(2):
+                value = fine_from_jerk[j, a] * out_jerks[0, d]
+                for b in range(3):
+                    value += fine_from_state[j, a, b] * com_state[b, d]
+                out_fine[j, a, d] = value
+    if not constrained:
+        out_scalars[0], out_scalars[1], out_scalars[2] = 0.0, np.inf, 0.0
+        return np.inf
+    fine_count = n * m
+    # Constrained steps: the grid merged with the last and first sample (fine steps b - 1 and
+    # b) of every phase that starts at k + b in the horizon; both sequences are sorted, and
+    # duplicates are dropped.
+    count = 0
+    g = 0
+    p = 0
+    half = 0
+    grid_count = grid.shape[0]
+    phase_count = starts.shape[0]
+    while p < phase_count and starts[p] <= sample:
+        p += 1
+    while True:
+        boundary = fine_count + 1
+        while add_boundaries and p < phase_count and starts[p] <= sample + fine_count:
+            value = starts[p] - sample - 1 + half
+            if value >= 1:
+                boundary = value
+                break
+            half += 1
+            if half == 2:
+                half = 0
+                p += 1
+        candidate = grid[g] if g < grid_count else fine_count + 1
+        if candidate > fine_count and boundary > fine_count:
+            break
+        if boundary <= candidate:
+            step = boundary
+            half += 1
+            if half == 2:
+                half = 0
+                p += 1
+        else:
+            step = candidate
+            g += 1
+        if count == 0 or out_steps[count - 1] != step:
+            out_steps[count] = step
+            count += 1
+    limit = np.inf
+    if bounds_acceleration:
+        limit = max_acceleration
+        for d in range(2):
+            limit = max(limit, abs(com_state[2, d]))
+    final = phase_index.shape[0] - 1
+    edges = offsets.shape[1]
+    smallest = np.inf
+    previous = 0
+    for s in range(count):
+        step = out_steps[s]
+        gap = step - previous
+        previous = step
+        inside = gap if gap >= 2 else 0
+        right = 0
+        if s + 1 < count:
+            right = out_steps[s + 1] - step
+            right = right if right >= 2 else 0
+        longest = max(inside, right) * sampling_period
+        coefficient = longest * longest / 8.0
+        phase = phase_index[min(sample + step, final)]
+        out_phases[s] = phase
+        z0, z1 = zmp_constant[step - 1, 0], zmp_constant[step - 1, 1]
+        for c in range(inputs):
+            z0 += zmp[step - 1, c] * q[c, 0]
+            z1 += zmp[step - 1, c] * q[c, 1]
+        out_zmp[s, 0], out_zmp[s, 1] = z0, z1
+        for e in range(edges):
+            value = offsets[phase, e] - margin
+            if bounds_acceleration:
+                value -= coefficient * limit * norm_sums[phase, e]
+            value -= normals[phase, e, 0] * z0 + normals[phase, e, 1] * z1
+            out_slack[s, e] = value
+            smallest = min(smallest, value)
+    if bounds_acceleration:
+        for i in range(n):
+            a0, a1 = acceleration_constant[i, 0], acceleration_constant[i, 1]
+            for c in range(inputs):
+                a0 += acceleration[i, c] * q[c, 0]
+                a1 += acceleration[i, c] * q[c, 1]
+            out_acceleration_slack[0, i, 0], out_acceleration_slack[0, i, 1] = limit - a0, limit - a1
+            out_acceleration_slack[1, i, 0], out_acceleration_slack[1, i, 1] = a0 + limit, a1 + limit
+            smallest = min(smallest, limit - a0, limit - a1, a0 + limit, a1 + limit)
+    end_phase = phase_index[min(sample + fine_count, final)]
+    if capture_point:
+        c0, c1 = capture_constant[0], capture_constant[1]
+        for c in range(inputs):
+            c0 += capture[c] * q[c, 0]
+            c1 += capture[c] * q[c, 1]
+        for e in range(edges):
+            value = (offsets[end_phase, e] - margin - normals[end_phase, e, 0] * c0
+                     - normals[end_phase, e, 1] * c1)
+            out_capture_slack[e] = value
+            smallest = min(smallest, value)
+    out_scalars[0], out_scalars[1], out_scalars[2] = count, limit, end_phase
+    return smallest
+
+
+class CompiledEvaluator:
+    """:func:`~mpcwalk.com.qp.affine.evaluate_numpy` through the compiled kernel.
+
+    Args:
+        affine: The controller's maps (its arrays are bound once).
+    """
+
+    def __init__(self, affine: AffineCycle):
+        self.affine = a = affine
+        self._maps = (a.variables, a.variables_constant, a.zmp, a.zmp_constant, a.acceleration,
+                      a.acceleration_constant, a.capture, a.capture_constant, a.jerks,
+                      a.jerks_constant, a.fine_from_state, a.fine_from_jerk, a.grid,
+                      np.array([a.add_boundaries, a.bounds_acceleration, a.capture_point,
+                                a.constrained]),
+                      np.array([a.sampling_period, a.max_com_acceleration, a.margin]))
+
+    def __call__(self, sample: int, com_state: np.ndarray, previous_jerk: np.ndarray,
+                 zmp_reference: np.ndarray, phase_index: np.ndarray, starts: np.ndarray,
+                 normals: np.ndarray, offsets: np.ndarray, norm_sums: np.ndarray,
+                 out: CycleBuffers) -> float:
+        """Same arguments and result as the numpy reference, the table passed as arrays."""
+        return _evaluate(sample, com_state, previous_jerk, zmp_reference, *self._maps, phase_index,
+                         starts, normals, offsets, norm_sums, out.inputs, out.variables, out.jerks,
+                         out.fine, out.steps, out.phases, out.zmp, out.slack,
+                         out.acceleration_slack, out.capture_slack, out.scalars)
+
+
+@njit(cache=True, nogil=True)
+def fill_rows(sample, steps, phases, slack, acceleration_slack, capture_slack, count, end_phase,
+              with_acceleration, with_capture, normals, zmp_input, acceleration_input,
+              capture_input, fine_count, rows, upper, lower, keys):  # pragma: no cover - compiled
+    """Write the finite rows of the deviation QP; return their number.
+
+    Row layout and keys are :func:`mpcwalk.com.qp.active_set.fill_rows_numpy`'s.
+    """
+    n = zmp_input.shape[1]
+    edges = slack.shape[1]
+    r = 0
+    for s in range(count):
+        step = steps[s]
+        phase = phases[s]
+        for e in range(edges):
+            value = slack[s, e]
+            if value == np.inf:
+                continue
+            nx, ny = normals[phase, e, 0], normals[phase, e, 1]
+            for c in range(n):
+                rows[r, c] = nx * zmp_input[step - 1, c]
+                rows[r, n + c] = ny * zmp_input[step - 1, c]
+            upper[r], lower[r] = value, -np.inf
+            keys[r] = (sample + step) * 16 + e
+            r += 1
+    if with_acceleration:
+        for d in range(2):
+            for i in range(n):
+                for c in range(2 * n):
+                    rows[r, c] = 0.0
+                for c in range(n):
+                    rows[r, d * n + c] = acceleration_input[i, c]
+                upper[r], lower[r] = acceleration_slack[0, i, d], -acceleration_slack[1, i, d]
+                keys[r] = -((sample + (i + 1) * (fine_count // n)) * 2 + d) - 1
+                r += 1
+    if with_capture:
+        for e in range(edges):
+            value = capture_slack[e]
+            if value == np.inf:
+                continue
+            nx, ny = normals[end_phase, e, 0], normals[end_phase, e, 1]
+            for c in range(n):
+                rows[r, c] = nx * capture_input[c]
+                rows[r, n + c] = ny * capture_input[c]
+            upper[r], lower[r] = value, -np.inf
+            keys[r] = -(1 << 40) - e
+            r += 1
+    return r
