@@ -2,6 +2,7 @@
 
 from dataclasses import replace
 
+import daqp
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -142,7 +143,9 @@ def test_every_constrained_cycle_agrees_with_proxsuite_and_casadi(walk):
     # casadi and quadprog agree to 1e-12: it is asked for 1e-11 on the short walk. On the long
     # walk (160 variables) it does not reach 1e-11 in reasonable time: 1e-9 and 1e-6 there.
     proxsuite = ({"eps_abs": 1e-9}, 1e-6) if long_walk else ({"eps_abs": 1e-11, "max_iter": 100_000}, 1e-7)
-    extra = {"proxsuite": proxsuite, "casadi": ({}, 1e-7)}
+    # casadi's own qrqp fails on some of these cycles ("Failed to calculate search direction"):
+    # its bundled qpOASES is used.
+    extra = {"proxsuite": proxsuite, "casadi": ({"casadi_plugin": "qpoases"}, 1e-7)}
     others = {name: QpWalkingMpc(walk.params, replace(walk.qp_params, solver=name,
                                                       unconstrained_shortcut=False,
                                                       fallback_solver="none", **extra[name][0]))
@@ -162,23 +165,26 @@ def test_fallback_chain_survives_a_wrong_warm_solve_and_a_false_infeasible_cold_
     walk = constrained_walks()[0]
     expected = {state.cycle: output for state, output in _constrained_cycles(walk)[1]}
     real_solve, real_init = active_set.DeviationSolver.solve, active_set.DeviationSolver.__init__
-    current, injected = {"warm": False}, []
+    current, injected = {"warm": False, "attempt": 0, "failing": -1}, []
 
     def solve(self, buffers, total, warm):
         current["warm"] = warm
+        current["attempt"] += 1
         return real_solve(self, buffers, total, warm)
 
     def init(self, *args, **kwargs):
         real_init(self, *args, **kwargs)
-        daqp_solve = self.solve_function
 
         def failing(h, f, a, upper, lower, sense, **settings):
-            x, value, flag, info = daqp_solve(h, f, a, upper, lower, sense, **settings)
-            if not injected and current["warm"]:  # wrong multipliers, flagged solved
-                injected.append("warm")
+            x, value, flag, info = daqp.solve(h, f, a, upper, lower, sense, **settings)
+            attempt = current["attempt"]
+            if current["warm"] and (not injected or attempt == current["failing"]):
+                if not injected:  # the first warm solve: wrong multipliers, flagged solved
+                    injected.append("warm")
+                    current["failing"] = attempt
                 return x, value, 1, {**info, "lam": np.asarray(info["lam"]) + 1.0}
-            if injected == ["warm"]:  # the cold solve of the same cycle: a false infeasible
-                injected.append("cold")
+            if injected == ["warm"] and attempt == current["failing"] + 1:
+                injected.append("cold")  # the cold solve of the same cycle: a false infeasible
                 return x, value, -1, info
             return x, value, flag, info
 

@@ -16,7 +16,10 @@ single support, one per 0.02 s double support) is the coarsest that does for the
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -33,6 +36,28 @@ def _placo() -> Any:
     except ImportError as error:  # pragma: no cover - depends on the environment
         raise MissingDependency("placo", "wholebody") from error
     return placo
+
+
+@contextlib.contextmanager
+def _silenced_native_stdout():
+    """File descriptor 1 to /dev/null inside the block.
+
+    placo prints "WARNING: Can't find head frames in the model, camera_look_at won't work" on
+    loading a robot without a head, which says nothing about the benchmark (the peer never uses
+    the camera).
+    """
+    import ctypes
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as sink:
+        os.dup2(sink.fileno(), 1)
+    try:
+        yield
+    finally:
+        ctypes.CDLL(None).fflush(None)
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def peer_walking_parameters(params: WalkingParameters) -> WalkingParameters:
@@ -137,7 +162,8 @@ class PlacoPeer:
         placo = _placo()
         self.plan_value, self.params, self.dt = plan, params, dt
         self.parameters = placo_parameters(params, dt, zmp_margin)
-        self.robot = placo.HumanoidRobot("", 0, placo_urdf(robot_description(robot)))
+        with _silenced_native_stdout():
+            self.robot = placo.HumanoidRobot("", 0, placo_urdf(robot_description(robot)))
         self.generator = placo.WalkPatternGenerator(self.robot, self.parameters)
         self.omega = math.sqrt(params.gravity / params.com_height)
         self._supports = placo_supports(plan, params)

@@ -12,7 +12,9 @@ generator's cost at that sample (a whole QP cycle where one starts) + IK + multi
 runs over a whole trajectory, so the stages are timed in their own loops and added sample by sample.
 
 Each case has ``median_s``, ``p99_s`` (numpy percentile over all samples of all passes),
-``samples``, ``real_time_factor`` (sampling period / median), ``p99_fraction_of_period``, ``walk_s``
+``samples``, ``real_time_factor_vs_control_period`` (the 5 ms control period over the median; also
+under its old name ``real_time_factor``), ``qp_period_s`` (a QP's own period, 0.1 s by default;
+None for per-sample cases), ``p99_fraction_of_period`` (of the control period), ``walk_s``
 (whole walk with that stage) and ``p99_min_of_passes_s`` (p99 of each sample's fastest pass: the
 figure without the preemptions of a loaded machine). ``time.perf_counter``, garbage collector off
 (as :mod:`timeit`), warm-up excluded. ``peer``: :func:`mpcwalk.bench.versus.measure_peer`. A case that
@@ -43,15 +45,27 @@ from .timing import (
     summarize,
     timed_walks,
     unavailable,
+    walk_cycle_times,
 )
 from .walks import FULL, QUICK, ROBOT, BenchSettings, default_walk
 
+#: The default back end (:class:`~mpcwalk.com.qp.params.QpParameters`), timed on every walk.
+DEFAULT_SOLVER = "daqp"
+#: What the rows of qpsolvers' back ends are, next to mpcwalk's own.
+QPSOLVERS_NOTE = ("through qpsolvers: a new problem converted and solved every cycle "
+                  "(qpsolvers:proxqp is proxsuite called that way; the 'proxsuite' row is "
+                  "mpcwalk's persistent warm-started proxsuite workspace)")
+
 
 def qp_backends() -> list[str]:
-    """Installed back ends: ``proxsuite``, ``casadi``, ``daqp-direct`` (if installed), qpsolvers' ones."""
+    """Installed back ends: the default first, mpcwalk's own, then qpsolvers' as ``qpsolvers:NAME``.
+
+    ``daqp`` (the default), ``proxsuite``, ``casadi``, ``daqp-direct``, then every qpsolvers back
+    end.
+    """
     import importlib.util
 
-    names = ["proxsuite"]
+    names = [DEFAULT_SOLVER, "proxsuite"]
     if importlib.util.find_spec("mpcwalk.com.qp.casadi_backend") is not None:
         names.append("casadi")
     if importlib.util.find_spec("daqp") is not None:
@@ -59,7 +73,7 @@ def qp_backends() -> list[str]:
     with contextlib.suppress(ImportError):
         import qpsolvers
 
-        names += [name for name in qpsolvers.available_solvers if name not in names]
+        names += [f"qpsolvers:{name}" for name in qpsolvers.available_solvers]
     return names
 
 
@@ -72,7 +86,7 @@ def _qp_passes(solver: str, cold: bool, settings: BenchSettings):
     passes = qp_cycle_times(mpc, reference, settings.passes, cold, settings.qp_budget_s)
     whole = len(passes[0]) * mpc.cycle_samples >= reference.sample_count
     walk = float(passes[0].sum()) if whole else None
-    if solver == "proxsuite" and not cold:
+    if solver == DEFAULT_SOLVER and not cold:
         walk = timed_walks(lambda: mpc.run(zmp_reference(reference.schedule.plan, params)),
                            settings.walk_repeats)
     return passes, walk, mpc.qp_params.period
@@ -105,10 +119,89 @@ def qp_cases(reference: ZmpReference, settings: BenchSettings, progress: Progres
                 cases.append(unavailable(name, value))
                 continue
             passes, walk, period = value
-            cases.append(summarize(name, passes, reference.params.sampling_period, period, walk))
-            if solver == "proxsuite" and not cold:
+            extra = {"note": QPSOLVERS_NOTE} if solver.startswith("qpsolvers:") else {}
+            cases.append(summarize(name, passes, reference.params.sampling_period, period, walk,
+                                   unconstrained_shortcut=True, **extra))
+            if solver == DEFAULT_SOLVER and not cold:
                 default_passes = (passes, round(period / reference.params.sampling_period))
     return cases, default_passes
+
+
+def constrained_cases(settings: BenchSettings, progress: Progress) -> list[dict[str, Any]]:
+    """The default back end on the walks where constraints bind, beside preview control there.
+
+    Each case reports the fraction of cycles whose unconstrained optimum violated a row
+    (``constrained_fraction``: the solver ran), their DAQP iterations and active rows, and the
+    median over preview control's cycle median on the same walk's reference.
+    """
+    from ..com.mpc import QpWalkingMpc
+    from .walks import constrained_walks
+
+    cases = []
+    for walk in constrained_walks():
+        name = f"qp cycle warm ({DEFAULT_SOLVER}, {walk.name})"
+        progress(f"{name}: {walk.note}")
+        try:
+            mpc = QpWalkingMpc(walk.params, walk.qp_params)
+            passes, outputs = walk_cycle_times(mpc, walk, settings.passes, settings.qp_budget_s)
+            preview, _ = preview_cycle_times(walk.reference, max(1, settings.passes // 2))
+        except Exception as error:  # noqa: BLE001 - reported in the case
+            cases.append(unavailable(name, error))
+            continue
+        solved = [o for o in outputs if o.status != "unconstrained"]
+        iterations = [o.iterations for o in solved] or [0]
+        case = summarize(name, passes, walk.params.sampling_period, walk.qp_params.period,
+                         note=walk.note, cycles=len(outputs),
+                         constrained_fraction=len(solved) / max(len(outputs), 1),
+                         iterations_median=float(np.median(iterations)),
+                         iterations_max=int(np.max(iterations)),
+                         active_rows_max=int(max((o.active_rows for o in solved), default=0)),
+                         fallbacks=sum(o.fell_back for o in outputs),
+                         preview_cycle_median_s=float(np.median(preview)))
+        case["over_preview_cycle_median"] = case["median_s"] / case["preview_cycle_median_s"]
+        cases.append(case)
+    cases.append(velocity_case(settings, progress))
+    return cases
+
+
+#: Command and duration of the velocity-driven walk's case [m/s, m/s, rad/s], [s].
+VELOCITY_COMMAND, VELOCITY_DURATION = (0.25, 0.0, 0.0), 6.0
+
+
+def velocity_case(settings: BenchSettings, progress: Progress) -> dict[str, Any]:
+    """The velocity-driven QP at a constant command, cycle by cycle.
+
+    :class:`~mpcwalk.com.velocity.VelocityWalker` (issue 12): footsteps as variables, its own
+    back end.
+    """
+    name = "velocity qp cycle (velocity walk)"
+    try:
+        from ..com.velocity import VelocityWalker
+    except ImportError as error:
+        return unavailable(name, error)
+    progress(f"{name}: {VELOCITY_COMMAND} for {VELOCITY_DURATION:g} s")
+    passes, diagnostics = [], {}
+    try:
+        for _ in range(max(1, settings.passes // 2)):
+            walker, times = VelocityWalker(), []
+            walker.set_velocity(*VELOCITY_COMMAND)
+            target = VELOCITY_DURATION / walker.params.sampling_period
+            with no_gc():
+                while walker.sample < target - 1e-9:
+                    start = time.perf_counter()
+                    walker.advance()
+                    times.append(time.perf_counter() - start)
+            passes.append(np.array(times))
+        diagnostics = walker.trajectory().diagnostics
+        period = walker.params.sampling_period * walker.m
+    except Exception as error:  # noqa: BLE001 - reported in the case
+        return unavailable(name, error)
+    active = np.asarray(diagnostics.get("active_rows", []), dtype=float)
+    iterations = np.asarray(diagnostics.get("iterations", [0]), dtype=float)
+    return summarize(name, passes, walker.params.sampling_period, period,
+                     note=f"VelocityWalker, command {VELOCITY_COMMAND}, its own back end",
+                     constrained_fraction=float(np.mean(active > 0)) if active.size else None,
+                     iterations_median=float(np.median(iterations)) if iterations.size else None)
 
 
 def wholebody_cases(trajectory, params: WalkingParameters, passes: int, progress: Progress):
@@ -181,6 +274,7 @@ def run_benchmarks(quick: bool = False, progress: bool = True) -> dict[str, Any]
                            preview_samples=controller.preview_samples)]
         qp, qp_passes = qp_cases(reference, settings, say)
         cases += qp
+        cases += constrained_cases(settings, say)
         try:
             ik_case, zmp_case, ik, zmp = wholebody_cases(controller.run(reference), params,
                                                          settings.passes, say)
@@ -196,7 +290,8 @@ def run_benchmarks(quick: bool = False, progress: bool = True) -> dict[str, Any]
                 m, qp_com = qp_passes[1], np.zeros_like(stages)
                 for run in range(len(stages)):
                     qp_com[run, ::m] = full[run % len(full)][: len(qp_com[run, ::m])]
-                walk = next(c["walk_s"] for c in qp if c["name"] == "qp cycle warm (proxsuite)")
+                walk = next(c["walk_s"] for c in qp
+                            if c["name"] == f"qp cycle warm ({DEFAULT_SOLVER})")
                 cases.append(summarize("pipeline (qp)", qp_com + stages, period,
                                        walk_s=walk + whole_body_walk, note=note))
             else:
@@ -228,7 +323,7 @@ def format_table(report: dict[str, Any]) -> str:
     """The cases as a markdown table (times in microseconds, whole walk in milliseconds)."""
     period = report["walk"]["sampling_period_s"]
     lines = [f"| case | median [us] | p99 [us] | p99, fastest of passes [us] | samples | real-time "
-             f"factor | p99 / {period * 1e3:g} ms | whole walk [ms] |",
+             f"factor vs {period * 1e3:g} ms control period | p99 / {period * 1e3:g} ms | whole walk [ms] |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for case in report["cases"]:
         if case.get("unavailable"):

@@ -18,7 +18,13 @@ from .walks import WARMUP_CYCLES
 
 def summarize(name: str, passes, sampling_period: float, cycle_period: float | None = None,
               walk_s: float | None = None, **extra: Any) -> dict[str, Any]:
-    """One case from ``passes``: a 1-D array of times [s], or one array per pass."""
+    """One case from ``passes``: a 1-D array of times [s], or one array per pass.
+
+    ``real_time_factor_vs_control_period`` (also ``real_time_factor``) is the control period
+    (the sampling period, 5 ms) over the median: how many times the case fits in one control
+    period. A QP's own period (0.1 s by default: it runs once every 20 control periods) is the
+    separate key ``qp_period_s``; ``cycle_period`` is it, or None for per-sample cases.
+    """
     passes = [np.asarray(p, dtype=float) for p in (passes if np.ndim(passes[0]) else [passes])]
     times = np.concatenate(passes)
     if times.size == 0:
@@ -27,7 +33,9 @@ def summarize(name: str, passes, sampling_period: float, cycle_period: float | N
     full = [p for p in passes if len(p) == len(passes[0])]
     best = np.min(full, axis=0) if len(full) > 1 else None
     case = {"name": name, "median_s": median, "p99_s": p99, "samples": int(times.size),
-            "max_s": float(times.max()), "cycle_period_s": cycle_period or sampling_period,
+            "max_s": float(times.max()), "control_period_s": sampling_period,
+            "qp_period_s": cycle_period,
+            "real_time_factor_vs_control_period": sampling_period / median if median > 0 else None,
             "real_time_factor": sampling_period / median if median > 0 else None,
             "p99_fraction_of_period": p99 / sampling_period, "walk_s": walk_s,
             "p99_min_of_passes_s": None if best is None else float(np.percentile(best, 99))}
@@ -178,3 +186,37 @@ def in_child(generator, args: tuple, timeout: float) -> tuple[list, bool]:
         child.terminate()  # our own child, by its handle
     child.join()
     return values, stopped
+
+
+def walk_cycle_times(mpc, walk, passes: int, budget_s: float) -> tuple[list[np.ndarray], list]:
+    """Times [s] of every QP cycle of a constrained walk, one array per pass, and the outputs.
+
+    The walk is a :class:`~mpcwalk.bench.walks.ConstrainedWalk`, its pushes applied; the outputs
+    are the last pass's.
+    """
+    from dataclasses import replace
+
+    reference, result, outputs = walk.reference, [], []
+    warm_up = True  # one untimed pass first (numba's kernels load on their first call)
+    deadline = time.perf_counter() + budget_s
+    with no_gc():
+        while warm_up or (len(result) < max(passes, 1)
+                          and (not result or time.perf_counter() < deadline)):
+            state, times, outputs = mpc.initial_state(reference.zmp[0]), [], []
+            mpc.reset()
+            while state.sample < reference.sample_count:
+                push = walk.pushes.get(state.sample)
+                if push is not None:
+                    com = state.com_state.copy()
+                    com[1] += np.asarray(push)
+                    state = replace(state, com_state=com)
+                start = time.perf_counter()
+                output = mpc.cycle(state, reference)
+                times.append(time.perf_counter() - start)
+                outputs.append(output)
+                state = output.state
+            if warm_up:
+                warm_up, deadline = False, time.perf_counter() + budget_s
+            else:
+                result.append(np.array(times))
+    return result, outputs

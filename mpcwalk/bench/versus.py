@@ -84,6 +84,32 @@ def _placo_at(dt: float, walk, robot: str, qp_params, repeats: int, replan_times
     return peer, trajectory, figures, peer.sample(trajectory, reference.time), replanned
 
 
+def interleaved(peer, mpc, reference, qp_params) -> dict[str, Any]:
+    """Placo's replan and mpcwalk's QP cycle timed alternately, cycle by cycle, on one core.
+
+    At every MPC period of the walk: one :meth:`~mpcwalk.com.mpc.QpWalkingMpc.cycle`, then one
+    placo replan over the same horizon from the same time, so that both see the same cache and
+    load; the figure beside the tight-loop ratio.
+    """
+    trajectory = peer.generator.plan(peer.supports_from(0.0, qp_params.horizon_time), peer.initial_com,
+                                     0.0)
+    state, qp_times, placo_times = mpc.initial_state(reference.zmp[0]), [], []
+    mpc.reset()
+    while state.sample < reference.sample_count:
+        t = state.sample * reference.params.sampling_period
+        start = time.perf_counter()
+        state = mpc.cycle(state, reference).state
+        qp_times.append(time.perf_counter() - start)
+        if 0.0 < t < peer.duration - 1e-9:
+            supports, t_replan = peer.replan_inputs(t, qp_params.horizon_time)
+            start = time.perf_counter()
+            trajectory = peer.generator.replan(supports, trajectory, t_replan)
+            placo_times.append(time.perf_counter() - start)
+    qp, placo = _stats(qp_times), _stats(placo_times)
+    return {"qp_cycle": qp, "placo_replan": placo,
+            "placo_replan_over_qp_cycle": _ratio(placo["median_s"], qp["median_s"])}
+
+
 def measure_peer(settings, progress=lambda message: None, robot: str = "hrp2like",
                  dt: float = 0.02) -> dict[str, Any]:
     """Placo and mpcwalk on the same footsteps, timing and model, in this process.
@@ -97,7 +123,9 @@ def measure_peer(settings, progress=lambda message: None, robot: str = "hrp2like
     Returns:
         Timings (``placo_plan``; ``placo_replan``: every MPC period over the MPC's horizon;
         ``placo_replan_rest``: the rest of the walk; mpcwalk's cycles and walks), their ratios
-        (``placo_replan_over_qp_cycle``, ``placo_plan_over_walk_generation``, ...),
+        (``placo_replan_over_qp_cycle``: each generator in its own tight loop;
+        ``placo_replan_over_qp_cycle_interleaved``: the two alternating cycle by cycle, see
+        :func:`interleaved`; ``placo_plan_over_walk_generation``, ...),
         ``quality`` (CoM differences, ZMP margins in mpcwalk's polygons) and the same figures
         with placo's step at the MPC period (``placo_dt_mpc_period``) and, in a full run, at
         mpcwalk's 5 ms (``placo_fine``).
@@ -146,6 +174,10 @@ def measure_peer(settings, progress=lambda message: None, robot: str = "hrp2like
         "placo_plan_over_walk_generation": _ratio(placo_plan, out.get("mpcwalk_qp_walk_s")),
         "placo_plan_over_preview_walk_generation": _ratio(placo_plan, out["mpcwalk_preview_walk_s"]),
     })
+    if "mpcwalk_qp_cycle" in out:
+        progress("placo replan and QP cycle, interleaved")
+        out["interleaved"] = interleaved(peer, mpc, reference, qp_params)
+        out["placo_replan_over_qp_cycle_interleaved"] = out["interleaved"]["placo_replan_over_qp_cycle"]
     margins = {"placo_plan": zmp_margins(planned.zmp, reference),
                "placo_plan_boundary_to_previous": zmp_margins(planned.zmp, reference, True),
                "placo_replanned": zmp_margins(replanned.zmp, reference)}

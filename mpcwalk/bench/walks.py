@@ -133,26 +133,13 @@ def seed_timing_walk() -> ConstrainedWalk:
                            f"{qp_params.period:g} s")
 
 
-def velocity_walk() -> ConstrainedWalk | None:
-    """The velocity-driven walk (issue 12) once its module exists, else None.
-
-    Hook: when ``mpcwalk.com.velocity`` provides ``benchmark_walk()`` returning a
-    :class:`ConstrainedWalk`-like object (``name, params, qp_params, reference, pushes, note``),
-    the benchmarks time it with the other constrained walks.
-    """
-    try:
-        from ..com import velocity  # noqa: F401 - optional until issue 12 lands
-    except ImportError:
-        return None
-    factory = getattr(velocity, "benchmark_walk", None)
-    return factory() if factory is not None else None
-
-
 def constrained_walks() -> list[ConstrainedWalk]:
-    """The walks of the constrained benchmark cases (the velocity walk when it exists)."""
-    walks = [pushed_walk(), seed_timing_walk()]
-    velocity = velocity_walk()
-    return walks + ([velocity] if velocity is not None else [])
+    """The walks of the constrained benchmark cases of :class:`~mpcwalk.com.mpc.QpWalkingMpc`.
+
+    The velocity-driven walk (issue 12) is another controller: ``mpcwalk bench`` times it in its
+    own case (:func:`mpcwalk.bench.suite.velocity_case`).
+    """
+    return [pushed_walk(), seed_timing_walk()]
 
 
 def run_walk(mpc, walk: ConstrainedWalk, record=None):

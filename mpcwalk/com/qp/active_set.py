@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...optional import import_optional
 from .affine import AffineCycle, CycleBuffers
 from .daqp_backend import daqp_status
 
@@ -40,25 +41,26 @@ CAPTURE_KEY = -(1 << 40)
 
 def fill_rows_numpy(affine: AffineCycle, sample: int, out: CycleBuffers, normals: np.ndarray,
                     rows: np.ndarray, upper: np.ndarray, lower: np.ndarray, keys: np.ndarray) -> int:
-    """Write the finite rows of the deviation QP (reference implementation); return their count.
+    """Write every row of the deviation QP (reference implementation); return their count.
 
-    Rows in order: ZMP rows ``(s, e)`` with a finite slack (key ``(k + j_s) * 16 + e``), the
-    acceleration rows of the x then y axis at the MPC samples (two-sided; key
-    ``-((k + i m) * 2 + axis) - 1``), the capture-point rows (key ``-(1 << 40) - e``).
+    The *row index space*, in order: the ZMP rows ``s E + e`` of the ``S`` constrained samples
+    (padding edges included, with ``+inf`` bounds: never violated, never in a working subset;
+    key ``(k + j_s) * 16 + e``), the acceleration rows of the x then y axis at the MPC samples
+    (two-sided; key ``-((k + i m) * 2 + axis) - 1``), the capture-point rows (key
+    ``-(1 << 40) - e``). The compiled kernels (:mod:`mpcwalk.com.qp.kernels`) never form these
+    rows: they write the bounds, evaluate ``C d`` and copy out a working subset.
     """
-    n = affine.period_count
+    n, edges = affine.period_count, out.slack.shape[1]
     count, _, end_phase = (int(v) for v in out.scalars)
-    slack = out.slack[:count]
-    finite = np.isfinite(slack)
-    s_index, e_index = np.nonzero(finite)
-    total = len(s_index)
-    steps, phases = out.steps[:count][s_index], out.phases[:count][s_index]
-    zmp_rows = affine.zmp_input[steps - 1]
-    row_normals = normals[phases, e_index]
-    rows[:total, :n] = row_normals[:, :1] * zmp_rows
-    rows[:total, n: 2 * n] = row_normals[:, 1:] * zmp_rows
-    upper[:total], lower[:total] = slack[finite], -np.inf
-    keys[:total] = (sample + steps) * 16 + e_index
+    total = count * edges
+    steps, phases = out.steps[:count], out.phases[:count]
+    zmp_rows = affine.zmp_input[steps - 1]  # (S, N)
+    row_normals = normals[phases]  # (S, E, 2)
+    block = rows[:total].reshape(count, edges, 2 * n)
+    block[:, :, :n] = row_normals[:, :, :1] * zmp_rows[:, None, :]
+    block[:, :, n:] = row_normals[:, :, 1:] * zmp_rows[:, None, :]
+    upper[:total], lower[:total] = out.slack[:count].reshape(-1), -np.inf
+    keys[:total] = ((sample + steps)[:, None] * 16 + np.arange(edges)).reshape(-1)
     if affine.bounds_acceleration:
         block = rows[total: total + 2 * n]
         block[:] = 0.0
@@ -69,15 +71,12 @@ def fill_rows_numpy(affine: AffineCycle, sample: int, out: CycleBuffers, normals
         keys[total: total + 2 * n] = -(np.concatenate([mpc * 2, mpc * 2 + 1])) - 1
         total += 2 * n
     if affine.capture_point:
-        capture = out.capture_slack
-        edges = np.flatnonzero(np.isfinite(capture))
-        size = len(edges)
-        edge_normals = normals[end_phase, edges]
-        rows[total: total + size, :n] = edge_normals[:, :1] * affine.capture_input
-        rows[total: total + size, n: 2 * n] = edge_normals[:, 1:] * affine.capture_input
-        upper[total: total + size], lower[total: total + size] = capture[edges], -np.inf
-        keys[total: total + size] = CAPTURE_KEY - edges
-        total += size
+        edge_normals = normals[end_phase]
+        rows[total: total + edges, :n] = edge_normals[:, :1] * affine.capture_input
+        rows[total: total + edges, n: 2 * n] = edge_normals[:, 1:] * affine.capture_input
+        upper[total: total + edges], lower[total: total + edges] = out.capture_slack, -np.inf
+        keys[total: total + edges] = CAPTURE_KEY - np.arange(edges)
+        total += edges
     return total
 
 
@@ -154,19 +153,26 @@ class DeviationSolver:
     name = "daqp"
 
     def __init__(self, eps_abs: float, max_iter: int, residual_tolerance: float):
-        import daqp
-
-        self.solve_function = daqp.solve  # replaced in tests to inject failures
+        #: ``daqp.solve`` (imported at the first solve; replaced in tests to inject failures).
+        self.solve_function = None
         self.eps_abs, self.max_iter, self.tolerance = eps_abs, max_iter, residual_tolerance
         self.active_keys = np.zeros(0, dtype=np.int64)
         self.active_signs = np.zeros(0)
+        self._identities: dict[int, np.ndarray] = {}
 
     def reset(self) -> None:
         """Forget the previous active set."""
         self.active_keys = np.zeros(0, dtype=np.int64)
 
-    def solve(self, buffers: RowBuffers, total: int, warm: bool) -> DeviationResult:
-        """Solve the deviation QP of the ``total`` rows in ``buffers``."""
+    def solve(self, buffers: RowBuffers, total: int, warm: bool, ops=None) -> DeviationResult:
+        """Solve the deviation QP of the ``total`` rows of the index space in ``buffers``.
+
+        ``ops`` evaluates ``C d`` (``values(d, out)``) and copies a working subset's rows
+        (``subset(indices, out)``) without forming ``C`` (the compiled kernels); None uses the
+        rows written in ``buffers.rows``.
+        """
+        if self.solve_function is None:
+            self.solve_function = import_optional("daqp", "daqp", "solvers").solve
         rows, upper, lower = buffers.rows[:total], buffers.upper[:total], buffers.lower[:total]
         tolerance = self.eps_abs
         subset = (upper < tolerance) | (lower > -tolerance)
@@ -186,7 +192,10 @@ class DeviationSolver:
         for _ in range(total + 1):
             size = len(working)
             sub_rows = buffers.sub_rows[:size]
-            np.take(buffers.rows, working, axis=0, out=sub_rows)
+            if ops is None:
+                np.take(buffers.rows, working, axis=0, out=sub_rows)
+            else:
+                ops.subset(working, sub_rows)
             np.take(buffers.upper, working, out=buffers.sub_upper[:size])
             np.take(buffers.lower, working, out=buffers.sub_lower[:size])
             sense = buffers.sense[:size]
@@ -195,15 +204,25 @@ class DeviationSolver:
                 sign = sense_of.get(row)
                 if sign is not None:
                     sense[position] = ACTIVE | (LOWER if sign < 0 else 0)
+            # The subset's solution is d = -C_W^T lambda: it lies in the span of C_W^T = Q R, so
+            # the subset QP is solved exactly on d = Q y, a QP of |W| variables with rows R^T.
+            basis, triangle = np.linalg.qr(sub_rows.T)
+            identity = self._identities.get(size)
+            if identity is None:
+                identity = self._identities[size] = np.eye(size)
             x, _, exitflag, info = self.solve_function(
-                buffers.hessian, buffers.linear, sub_rows, buffers.sub_upper[:size],
-                buffers.sub_lower[:size], sense, primal_tol=self.eps_abs, iter_limit=self.max_iter)
+                identity, np.zeros(size), np.ascontiguousarray(triangle.T),
+                buffers.sub_upper[:size], buffers.sub_lower[:size], sense,
+                primal_tol=self.eps_abs, iter_limit=self.max_iter)
             iterations += int(info["iterations"])
             status = daqp_status(exitflag)
             if exitflag != 1:
                 return self._failed(status, f"status {status}", iterations)
-            d = np.asarray(x, dtype=float)
-            np.dot(rows, d, out=values)
+            d = basis @ np.asarray(x, dtype=float)
+            if ops is None:
+                np.dot(rows, d, out=values)
+            else:
+                ops.values(d, values)
             violated = np.flatnonzero((values - upper > tolerance) | (lower - values > tolerance))
             if not len(violated):
                 return self._check(buffers, total, working, d, np.asarray(info["lam"], float),

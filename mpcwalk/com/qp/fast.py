@@ -41,11 +41,11 @@ class FastCycle:
         self.sampler = sampler
         self.kernel = qp_params.kernel
         if qp_params.kernel == "numba":
-            from .kernels import CompiledEvaluator, fill_rows
+            from . import kernels
 
-            self._compiled, self._fill = CompiledEvaluator(affine), fill_rows
+            self._compiled, self._kernels = kernels.CompiledEvaluator(affine), kernels
         else:
-            self._compiled, self._fill = None, None
+            self._compiled, self._kernels = None, None
         #: Whether a cycle whose unconstrained optimum satisfies every row skips the solver.
         self.shortcut = qp_params.unconstrained_shortcut and not affine.has_equalities
         self.tolerance = qp_params.eps_abs
@@ -89,24 +89,43 @@ class FastCycle:
                           elapsed, 0.0)
 
     def fill_rows(self, sample: int, normals: np.ndarray) -> int:
-        """Write the deviation QP's rows of the evaluated cycle (once per cycle)."""
+        """Write the deviation QP's bounds (numpy: and rows) of the evaluated cycle, once per cycle.
+
+        Returns:
+            The size of the row index space (:func:`~mpcwalk.com.qp.active_set.fill_rows_numpy`).
+        """
         if self._total:
             return self._total
         a, b, r = self.affine, self.buffers, self.rows
-        if self._fill is not None:
-            count, _, end_phase = b.scalars
-            self._total = int(self._fill(
-                sample, b.steps, b.phases, b.slack, b.acceleration_slack, b.capture_slack,
-                int(count), int(end_phase), a.bounds_acceleration, a.capture_point, normals,
-                a.zmp_input, a.acceleration_input, a.capture_input,
-                a.period_count * a.samples_per_period, r.rows, r.upper, r.lower, r.keys))
+        self._normals = normals
+        if self._kernels is not None:
+            self._total = int(self._kernels.fill_bounds(
+                sample, b.steps, b.slack, b.acceleration_slack, b.capture_slack, int(b.scalars[0]),
+                a.samples_per_period, a.bounds_acceleration, a.capture_point, r.upper, r.lower,
+                r.keys))
         else:
             self._total = fill_rows_numpy(a, sample, b, normals, r.rows, r.upper, r.lower, r.keys)
         return self._total
 
+    def values(self, d: np.ndarray, out: np.ndarray) -> None:
+        """``C d`` of every row of the index space into ``out`` (compiled, ``C`` never formed)."""
+        a, b = self.affine, self.buffers
+        self._kernels.row_values(d, b.steps, b.phases, int(b.scalars[0]), int(b.scalars[2]),
+                                 self._normals, a.zmp_input, a.acceleration_input, a.capture_input,
+                                 a.bounds_acceleration, a.capture_point, out)
+
+    def subset(self, indices: np.ndarray, out: np.ndarray) -> None:
+        """The rows ``indices`` of the index space into ``out`` (compiled)."""
+        a, b = self.affine, self.buffers
+        self._kernels.fill_subset(indices, len(indices), b.steps, b.phases, int(b.scalars[0]),
+                                  int(b.scalars[2]), self._normals, a.zmp_input,
+                                  a.acceleration_input, a.capture_input, a.bounds_acceleration,
+                                  out)
+
     def solve_rows(self, sample: int, normals: np.ndarray, warm: bool) -> DeviationResult:
         """The deviation QP of the evaluated cycle, solved by DAQP (warm or cold)."""
-        return self.solver.solve(self.rows, self.fill_rows(sample, normals), warm)
+        total = self.fill_rows(sample, normals)
+        return self.solver.solve(self.rows, total, warm, None if self._kernels is None else self)
 
     def apply(self, result: DeviationResult, com_state: np.ndarray, previous_jerk: np.ndarray) -> None:
         """Move the buffers' optimum by a solved deviation (variables, jerks, rollout)."""

@@ -181,50 +181,100 @@ class CompiledEvaluator:
 
 
 @njit(cache=True, nogil=True)
-def fill_rows(sample, steps, phases, slack, acceleration_slack, capture_slack, count, end_phase,
-              with_acceleration, with_capture, normals, zmp_input, acceleration_input,
-              capture_input, fine_count, rows, upper, lower, keys):  # pragma: no cover - compiled
-    """Write the finite rows of the deviation QP; return their number.
+def fill_bounds(sample, steps, slack, acceleration_slack, capture_slack, count, period_samples,
+                with_acceleration, with_capture, upper, lower, keys):  # pragma: no cover - compiled
+    """Bounds and keys of every row of the deviation QP in the row index space; return its size.
 
-    Row layout and keys are :func:`mpcwalk.com.qp.active_set.fill_rows_numpy`'s.
+    Index space (:func:`mpcwalk.com.qp.active_set.fill_rows_numpy`): ZMP rows ``s E + e`` for
+    ``s < count``, then the x and y acceleration rows, then the capture-point rows. Padding rows
+    (unused edges) get ``+inf`` bounds and are never violated.
     """
-    n = zmp_input.shape[1]
     edges = slack.shape[1]
+    n = acceleration_slack.shape[1]
     r = 0
     for s in range(count):
-        step = steps[s]
-        phase = phases[s]
         for e in range(edges):
-            value = slack[s, e]
-            if value == np.inf:
-                continue
-            nx, ny = normals[phase, e, 0], normals[phase, e, 1]
-            for c in range(n):
-                rows[r, c] = nx * zmp_input[step - 1, c]
-                rows[r, n + c] = ny * zmp_input[step - 1, c]
-            upper[r], lower[r] = value, -np.inf
-            keys[r] = (sample + step) * 16 + e
+            upper[r], lower[r] = slack[s, e], -np.inf
+            keys[r] = (sample + steps[s]) * 16 + e
             r += 1
     if with_acceleration:
         for d in range(2):
             for i in range(n):
-                for c in range(2 * n):
-                    rows[r, c] = 0.0
-                for c in range(n):
-                    rows[r, d * n + c] = acceleration_input[i, c]
                 upper[r], lower[r] = acceleration_slack[0, i, d], -acceleration_slack[1, i, d]
-                keys[r] = -((sample + (i + 1) * (fine_count // n)) * 2 + d) - 1
+                keys[r] = -((sample + (i + 1) * period_samples) * 2 + d) - 1
                 r += 1
     if with_capture:
         for e in range(edges):
-            value = capture_slack[e]
-            if value == np.inf:
-                continue
-            nx, ny = normals[end_phase, e, 0], normals[end_phase, e, 1]
-            for c in range(n):
-                rows[r, c] = nx * capture_input[c]
-                rows[r, n + c] = ny * capture_input[c]
-            upper[r], lower[r] = value, -np.inf
+            upper[r], lower[r] = capture_slack[e], -np.inf
             keys[r] = -(1 << 40) - e
             r += 1
     return r
+
+
+@njit(cache=True, nogil=True)
+def row_values(d, steps, phases, count, end_phase, normals, zmp_input, acceleration_input,
+               capture_input, with_acceleration, with_capture, values):  # pragma: no cover
+    """``C d`` of every row of the index space, without forming ``C``."""
+    n = zmp_input.shape[1]
+    edges = normals.shape[1]
+    r = 0
+    for s in range(count):
+        row = steps[s] - 1
+        z0 = 0.0
+        z1 = 0.0
+        for c in range(n):
+            z0 += zmp_input[row, c] * d[c]
+            z1 += zmp_input[row, c] * d[n + c]
+        phase = phases[s]
+        for e in range(edges):
+            values[r] = normals[phase, e, 0] * z0 + normals[phase, e, 1] * z1
+            r += 1
+    if with_acceleration:
+        for a in range(2):
+            for i in range(n):
+                value = 0.0
+                for c in range(n):
+                    value += acceleration_input[i, c] * d[a * n + c]
+                values[r] = value
+                r += 1
+    if with_capture:
+        c0 = 0.0
+        c1 = 0.0
+        for c in range(n):
+            c0 += capture_input[c] * d[c]
+            c1 += capture_input[c] * d[n + c]
+        for e in range(edges):
+            values[r] = normals[end_phase, e, 0] * c0 + normals[end_phase, e, 1] * c1
+            r += 1
+    return r
+
+
+@njit(cache=True, nogil=True)
+def fill_subset(indices, size, steps, phases, count, end_phase, normals, zmp_input,
+                acceleration_input, capture_input, with_acceleration, rows):  # pragma: no cover
+    """Write the rows ``indices[:size]`` of the index space into ``rows[:size]``."""
+    n = zmp_input.shape[1]
+    edges = normals.shape[1]
+    zmp_rows = count * edges
+    for position in range(size):
+        index = indices[position]
+        for c in range(2 * n):
+            rows[position, c] = 0.0
+        if index < zmp_rows:
+            s, e = index // edges, index % edges
+            row, phase = steps[s] - 1, phases[s]
+            for c in range(n):
+                rows[position, c] = normals[phase, e, 0] * zmp_input[row, c]
+                rows[position, n + c] = normals[phase, e, 1] * zmp_input[row, c]
+            continue
+        index -= zmp_rows
+        if with_acceleration:
+            if index < 2 * n:
+                a, i = index // n, index % n
+                for c in range(n):
+                    rows[position, a * n + c] = acceleration_input[i, c]
+                continue
+            index -= 2 * n
+        for c in range(n):
+            rows[position, c] = normals[end_phase, index, 0] * capture_input[c]
+            rows[position, n + c] = normals[end_phase, index, 1] * capture_input[c]
