@@ -34,12 +34,20 @@ from mpcwalk.steps.footsteps import stepseq
 HERE = Path(__file__).resolve().parent
 #: Repetitions of every scaling measurement; the fastest is kept.
 REPEATS = 3
-#: Targets of issue 5: (key, description, threshold, how the figure compares).
-TARGETS = (("placo_replan_over_qp_cycle", "QP cycle >= 100x cheaper than placo's replan", 100.0, ">="),
-           ("qp_p99_fraction", "QP cycle p99 < 2 % of the 5 ms period", 0.02, "<"),
-           ("pipeline_qp_p99_fraction", "whole pipeline (qp) p99 < 1/5 of the period", 0.2, "<"),
-           ("pipeline_preview_p99_fraction", "whole pipeline (preview) p99 < 1/5 of the period",
-            0.2, "<"))
+#: Targets of issue 10: (key, description, threshold, how the figure compares).
+TARGETS = (("qp_over_preview_median", "default walk: QP cycle median <= 2x preview control's", 2.0, "<="),
+           ("constrained_over_preview_median",
+            "constrained walks: QP cycle median <= 5x preview control's (worst walk)", 5.0, "<="),
+           ("qp_p99_fastest_of_passes_s", "QP cycle p99 of each cycle's fastest pass <= 100 us "
+            "(worst walk)", 100e-6, "<="),
+           ("placo_replan_over_qp_cycle", "placo replan >= 100x a QP cycle (tight loops)", 100.0, ">="),
+           ("placo_replan_over_qp_cycle_interleaved", "the same, interleaved cycle by cycle", 100.0,
+            ">="),
+           ("pipeline_qp_p99_fraction", "whole pipeline (qp) p99 <= 5 % of the period", 0.05, "<="),
+           ("pipeline_preview_p99_fraction", "whole pipeline (preview) p99 <= 5 % of the period",
+            0.05, "<="))
+#: The default back end's case on the default walk.
+DEFAULT_QP = "qp cycle warm (daqp)"
 
 
 def slope(x, y) -> float | None:
@@ -262,8 +270,10 @@ def case(report: dict, name: str) -> dict | None:
 
 def targets(report: dict) -> list[dict]:
     """The issue's figures against their targets (``quiet``: p99 of each sample's fastest pass)."""
-    cases = {name: case(report, name) for name in ("qp cycle warm (proxsuite)", "pipeline (qp)",
-                                                   "pipeline (preview)")}
+    cases = {name: case(report, name) for name in (DEFAULT_QP, "pipeline (qp)", "pipeline (preview)",
+                                                   "preview cycle")}
+    constrained = [c for c in report["cases"]
+                   if c["name"].startswith(DEFAULT_QP[:-1] + ", ") and not c.get("unavailable")]
     period = report["walk"]["sampling_period_s"]
 
     def fractions(name: str):
@@ -273,14 +283,24 @@ def targets(report: dict) -> list[dict]:
         quiet = found.get("p99_min_of_passes_s")
         return found["p99_fraction_of_period"], None if quiet is None else quiet / period
 
-    figures = {"placo_replan_over_qp_cycle": (report["peer"].get("placo_replan_over_qp_cycle"), None),
-               "qp_p99_fraction": fractions("qp cycle warm (proxsuite)"),
+    qp, preview = cases[DEFAULT_QP], cases["preview cycle"]
+    ratio = qp["median_s"] / preview["median_s"] if qp and preview else None
+    worst = max((c["over_preview_cycle_median"] for c in constrained), default=None)
+    quiet = [c.get("p99_min_of_passes_s") for c in ([qp] if qp else []) + constrained]
+    quiet = max((q for q in quiet if q is not None), default=None)
+    peer = report["peer"]
+    figures = {"qp_over_preview_median": (ratio, None),
+               "constrained_over_preview_median": (worst, None),
+               "qp_p99_fastest_of_passes_s": (quiet, None),
+               "placo_replan_over_qp_cycle": (peer.get("placo_replan_over_qp_cycle"), None),
+               "placo_replan_over_qp_cycle_interleaved": (
+                   peer.get("placo_replan_over_qp_cycle_interleaved"), None),
                "pipeline_qp_p99_fraction": fractions("pipeline (qp)"),
                "pipeline_preview_p99_fraction": fractions("pipeline (preview)")}
     rows = []
     for key, text, threshold, sense in TARGETS:
         value, quiet = figures[key]
-        met = None if value is None else (value >= threshold if sense == ">=" else value < threshold)
+        met = None if value is None else (value >= threshold if sense == ">=" else value <= threshold)
         rows.append({"key": key, "target": text, "value": value, "quiet": quiet,
                      "threshold": threshold, "met": met})
     return rows
@@ -352,9 +372,11 @@ def readme_table(report: dict) -> str:
     """The README's performance table: the cases a user compares, then placo's plan and replan."""
     from mpcwalk.bench import format_table
 
-    keep = ("preview cycle", "qp cycle warm (proxsuite)", "qp cycle cold (proxsuite)", "ik cycle",
-            "multibody zmp cycle", "pipeline (preview)", "pipeline (qp)")
-    table = format_table({**report, "cases": [c for c in report["cases"] if c["name"] in keep]})
+    keep = ("preview cycle", DEFAULT_QP, "qp cycle cold (daqp)", "qp cycle warm (proxsuite)",
+            "qp cycle warm (qpsolvers:proxqp)", "ik cycle", "multibody zmp cycle",
+            "pipeline (preview)", "pipeline (qp)")
+    table = format_table({**report, "cases": [c for c in report["cases"]
+                                              if c["name"] in keep or c["name"].startswith(DEFAULT_QP[:-1])]})
     peer = report["peer"]
     for key, label in (("placo_replan", f"placo replan, 1.6 s horizon (dt {peer.get('dt_s')} s)"),
                        ("placo_plan", "placo plan, whole walk")):
@@ -428,8 +450,12 @@ def write_report(report: dict, path: Path, command: str, elapsed: float) -> None
            "", "## Targets", "", "| target | measured | met |", "| --- | ---: | :---: |"]
     for row in report["targets"]:
         value, quiet = row["value"], row["quiet"]
-        shown = (_fmt(value, 1, "x") if row["key"].startswith("placo")
-                 else _fmt(value, 100, "% of 5 ms", 2))
+        if row["key"].startswith("placo") or row["key"].endswith("over_preview_median"):
+            shown = _fmt(value, 1, "x", 2)
+        elif row["key"].endswith("_s"):
+            shown = _fmt(value, 1e6, "us")
+        else:
+            shown = _fmt(value, 100, "% of 5 ms", 2)
         if quiet is not None:
             shown += f" ({_fmt(quiet, 100, '%', 2)} from each sample's fastest pass)"
         met = {True: "yes", False: "**no**", None: "not measured"}[row["met"]]

@@ -19,7 +19,9 @@ from mpcwalk.errors import ParameterError
 from mpcwalk.params import WalkingParameters
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = ("preview cycle", "qp cycle warm (proxsuite)", "qp cycle cold (proxsuite)", "ik cycle",
+CASES = ("preview cycle", "qp cycle warm (daqp)", "qp cycle cold (daqp)", "qp cycle warm (proxsuite)",
+         "qp cycle cold (proxsuite)", "qp cycle warm (daqp, pushed)", "qp cycle warm (daqp, seed timing)",
+         "ik cycle",
          "multibody zmp cycle", "pipeline (preview)", "pipeline (qp)")
 
 
@@ -176,12 +178,19 @@ def test_run_all_helpers():
     x = np.array([8.0, 16.0, 32.0])
     assert run_all.slope(x, 3e-6 * x**2) == pytest.approx(2.0)
     assert run_all.slope([1.0], [1.0]) is None
-    report = {"cases": [{"name": "qp cycle warm (proxsuite)", "p99_fraction_of_period": 0.01},
+    report = {"cases": [{"name": "preview cycle", "median_s": 1e-5, "p99_fraction_of_period": 0.01},
+                        {"name": "qp cycle warm (daqp)", "median_s": 1.5e-5,
+                         "p99_fraction_of_period": 0.01, "p99_min_of_passes_s": 2e-5},
+                        {"name": "qp cycle warm (daqp, pushed)", "median_s": 6e-5,
+                         "over_preview_cycle_median": 6.0, "p99_min_of_passes_s": 9e-5},
                         {"name": "pipeline (qp)", "p99_fraction_of_period": 0.3,
                          "p99_min_of_passes_s": 0.0005}],
               "peer": {"placo_replan_over_qp_cycle": 150.0}, "walk": {"sampling_period_s": 0.005}}
     rows = {row["key"]: row for row in run_all.targets(report)}
     assert {key: row["met"] for key, row in rows.items()} == {
-        "placo_replan_over_qp_cycle": True, "qp_p99_fraction": True,
+        "qp_over_preview_median": True, "constrained_over_preview_median": False,
+        "qp_p99_fastest_of_passes_s": True, "placo_replan_over_qp_cycle": True,
+        "placo_replan_over_qp_cycle_interleaved": None,
         "pipeline_qp_p99_fraction": False, "pipeline_preview_p99_fraction": None}
+    assert rows["qp_p99_fastest_of_passes_s"]["value"] == pytest.approx(9e-5)
     assert rows["pipeline_qp_p99_fraction"]["quiet"] == pytest.approx(0.1)

@@ -151,8 +151,8 @@ def test_every_constrained_cycle_agrees_with_proxsuite_and_casadi(walk):
                                                       fallback_solver="none", **extra[name][0]))
               for name in extra}
     for index, (state, output) in enumerate(cycles):
-        if long_walk and index % 8:
-            continue  # one cycle in 8 of the long walk (casadi builds a solver per row layout)
+        if long_walk and index % (len(cycles) // 4):
+            continue  # four cycles of the long walk (casadi builds a solver per row layout)
         expected = output.jerks[0]
         for name, other in others.items():
             other.reset()

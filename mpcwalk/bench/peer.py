@@ -39,25 +39,28 @@ def _placo() -> Any:
 
 
 @contextlib.contextmanager
-def _silenced_native_stdout():
-    """File descriptor 1 to /dev/null inside the block.
+def _silenced_native_output():
+    """File descriptors 1 and 2 to /dev/null inside the block.
 
-    placo prints "WARNING: Can't find head frames in the model, camera_look_at won't work" on
-    loading a robot without a head, which says nothing about the benchmark (the peer never uses
-    the camera).
+    placo prints "WARNING: Can't find head frames in the model, camera_look_at won't work" (on
+    stderr) on loading a robot without a head, which says nothing about the benchmark (the peer
+    never uses the camera).
     """
     import ctypes
 
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
     with open(os.devnull, "w") as sink:
         os.dup2(sink.fileno(), 1)
+        os.dup2(sink.fileno(), 2)
     try:
         yield
     finally:
         ctypes.CDLL(None).fflush(None)
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip((1, 2), saved):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
 def peer_walking_parameters(params: WalkingParameters) -> WalkingParameters:
@@ -162,9 +165,9 @@ class PlacoPeer:
         placo = _placo()
         self.plan_value, self.params, self.dt = plan, params, dt
         self.parameters = placo_parameters(params, dt, zmp_margin)
-        with _silenced_native_stdout():
+        with _silenced_native_output():
             self.robot = placo.HumanoidRobot("", 0, placo_urdf(robot_description(robot)))
-        self.generator = placo.WalkPatternGenerator(self.robot, self.parameters)
+            self.generator = placo.WalkPatternGenerator(self.robot, self.parameters)
         self.omega = math.sqrt(params.gravity / params.com_height)
         self._supports = placo_supports(plan, params)
         self._schedule, t = [], 0.0  # (start [s], end [s], support) of every support

@@ -131,11 +131,11 @@ def preview_cycle_times(reference: ZmpReference, passes: int) -> tuple[np.ndarra
 def qp_cycle_times(mpc, reference: ZmpReference, passes: int, cold: bool,
                    budget_s: float) -> list[np.ndarray]:
     """Times [s] of every QP cycle of the walk, one array per pass (the last may be cut)."""
-    deadline = time.perf_counter() + budget_s
     state = mpc.initial_state(reference.zmp[0])
     mpc.reset()
     for _ in range(WARMUP_CYCLES):
         state = mpc.cycle(state, reference).state
+    deadline = time.perf_counter() + budget_s  # after the warm-up (numba loads its kernels)
     result = []
     with no_gc():
         while len(result) < passes and (not result or time.perf_counter() < deadline):
