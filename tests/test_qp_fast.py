@@ -76,6 +76,7 @@ def test_numba_kernels_agree_with_the_numpy_reference(key):
         state = np.stack([trajectory.com_position[sample, :2], trajectory.com_velocity[sample, :2],
                           trajectory.com_acceleration[sample, :2]]) + rng.normal(0, 0.05, (3, 2))
         jerk = rng.normal(0, 1.0, 2)
+        d = rng.normal(0, 1.0, 2 * controller.fast.affine.period_count)
         results = []
         for controller_ in (controller, mpc):
             smallest = controller_.fast.evaluate(sample, state, jerk, REFERENCE.zmp,
@@ -83,9 +84,17 @@ def test_numba_kernels_agree_with_the_numpy_reference(key):
                                                  *_layout_arrays(controller_, REFERENCE))
             buffers = controller_.fast.buffers
             count = int(buffers.scalars[0])
-            total = controller_.fast.fill_rows(sample, controller_.polygon_table(REFERENCE).normals)
-            rows = controller_.fast.rows
-            results.append((smallest, buffers, count, total, rows.rows[:total].copy(),
+            fast = controller_.fast
+            total = fast.fill_rows(sample, controller_.polygon_table(REFERENCE).normals)
+            rows = fast.rows
+            values = np.zeros(total)
+            if controller_ is mpc:  # the numpy reference writes every row
+                matrix, values = rows.rows[:total].copy(), rows.rows[:total] @ d
+            else:  # the compiled path never forms C: its subset and C d must be the same
+                matrix = np.zeros((total, len(d)))
+                fast.subset(np.arange(total), matrix)
+                fast.values(d, values)
+            results.append((smallest, buffers, count, total, matrix, values,
                             rows.upper[:total].copy(), rows.lower[:total].copy(),
                             rows.keys[:total].copy()))
         (a, ba, ca, ta, *ra), (b, bb, cb, tb, *rb) = results
@@ -167,10 +176,10 @@ def test_fallback_chain_survives_a_wrong_warm_solve_and_a_false_infeasible_cold_
     real_solve, real_init = active_set.DeviationSolver.solve, active_set.DeviationSolver.__init__
     current, injected = {"warm": False, "attempt": 0, "failing": -1}, []
 
-    def solve(self, buffers, total, warm):
+    def solve(self, buffers, total, warm, ops=None):
         current["warm"] = warm
         current["attempt"] += 1
-        return real_solve(self, buffers, total, warm)
+        return real_solve(self, buffers, total, warm, ops)
 
     def init(self, *args, **kwargs):
         real_init(self, *args, **kwargs)
@@ -183,8 +192,9 @@ def test_fallback_chain_survives_a_wrong_warm_solve_and_a_false_infeasible_cold_
                     injected.append("warm")
                     current["failing"] = attempt
                 return x, value, 1, {**info, "lam": np.asarray(info["lam"]) + 1.0}
-            if injected == ["warm"] and attempt == current["failing"] + 1:
-                injected.append("cold")  # the cold solve of the same cycle: a false infeasible
+            if injected[:1] == ["warm"] and attempt == current["failing"] + 1:
+                if injected == ["warm"]:  # the cold solve of the same cycle: a false infeasible
+                    injected.append("cold")
                 return x, value, -1, info
             return x, value, flag, info
 

@@ -158,7 +158,6 @@ class DeviationSolver:
         self.eps_abs, self.max_iter, self.tolerance = eps_abs, max_iter, residual_tolerance
         self.active_keys = np.zeros(0, dtype=np.int64)
         self.active_signs = np.zeros(0)
-        self._identities: dict[int, np.ndarray] = {}
 
     def reset(self) -> None:
         """Forget the previous active set."""
@@ -204,21 +203,14 @@ class DeviationSolver:
                 sign = sense_of.get(row)
                 if sign is not None:
                     sense[position] = ACTIVE | (LOWER if sign < 0 else 0)
-            # The subset's solution is d = -C_W^T lambda: it lies in the span of C_W^T = Q R, so
-            # the subset QP is solved exactly on d = Q y, a QP of |W| variables with rows R^T.
-            basis, triangle = np.linalg.qr(sub_rows.T)
-            identity = self._identities.get(size)
-            if identity is None:
-                identity = self._identities[size] = np.eye(size)
             x, _, exitflag, info = self.solve_function(
-                identity, np.zeros(size), np.ascontiguousarray(triangle.T),
-                buffers.sub_upper[:size], buffers.sub_lower[:size], sense,
-                primal_tol=self.eps_abs, iter_limit=self.max_iter)
+                buffers.hessian, buffers.linear, sub_rows, buffers.sub_upper[:size],
+                buffers.sub_lower[:size], sense, primal_tol=self.eps_abs, iter_limit=self.max_iter)
             iterations += int(info["iterations"])
+            d = np.asarray(x, dtype=float)
             status = daqp_status(exitflag)
             if exitflag != 1:
                 return self._failed(status, f"status {status}", iterations)
-            d = basis @ np.asarray(x, dtype=float)
             if ops is None:
                 np.dot(rows, d, out=values)
             else:
