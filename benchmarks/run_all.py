@@ -397,7 +397,7 @@ def peer_rows(peer: dict) -> list[tuple[str, str]]:
              f"{_fmt(stats('placo_replan').get('p99_s'), 1e3, 'ms', 2)}"),
             ("placo replan of the rest of the walk, median",
              _fmt(stats("placo_replan_rest").get("median_s"), 1e3, "ms", 2)),
-            ("mpcwalk QP cycle (same walk, warm, proxsuite), median",
+            ("mpcwalk QP cycle (same walk, warm, default daqp), median",
              _fmt(stats("mpcwalk_qp_cycle").get("median_s"), 1e6, "us")),
             ("mpcwalk preview cycle, median",
              _fmt(stats("mpcwalk_preview_cycle").get("median_s"), 1e6, "us"))]

@@ -9,14 +9,15 @@ from .condensed import CondensedQp
 from .params import QpParameters
 
 #: The back ends of mpcwalk's own, by name; any other name is a qpsolvers back end.
-OWN_SOLVERS = ("proxsuite", "daqp-direct", "casadi")
+OWN_SOLVERS = ("daqp", "proxsuite", "daqp-direct", "casadi")
 
 
 def solver_names() -> list[str]:
     """Every name :func:`make_backend` accepts here: :data:`OWN_SOLVERS`, then qpsolvers' installed."""
     import qpsolvers
 
-    return [*OWN_SOLVERS, *(name for name in qpsolvers.available_solvers if name not in OWN_SOLVERS)]
+    others = [name for name in qpsolvers.available_solvers if name not in OWN_SOLVERS]
+    return [*OWN_SOLVERS, *others, *(f"qpsolvers:{name}" for name in qpsolvers.available_solvers)]
 
 
 def make_backend(solver: str, condensed: CondensedQp, qp_params: QpParameters):
@@ -26,7 +27,7 @@ def make_backend(solver: str, condensed: CondensedQp, qp_params: QpParameters):
     on its own buffers (:mod:`mpcwalk.com.qp.fast`); ``'qpsolvers:NAME'`` names a qpsolvers back
     end explicitly (``'qpsolvers:daqp'``).
     """
-    if solver.startswith("qpsolvers:"):
+    if solver.startswith("qpsolvers:") and solver in solver_names():
         return QpsolversBackend(condensed, qp_params, solver.split(":", 1)[1])
     if solver == "proxsuite":
         return ProxsuiteBackend(condensed, qp_params)
