@@ -165,3 +165,69 @@ def test_cli_rejects_a_bad_push():
                             capture_output=True, text=True)
     assert result.returncode == 2
     assert "push" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def _cop_margins_from_forces(result, reference):
+    """Signed distance of the CoP recomputed from the per-foot forces to the planned polygon [m]."""
+    left, right = result.force_left[:, 2], result.force_right[:, 2]
+    total = left + right
+    loaded = total > 50.0
+    cop = (left[:, None] * np.nan_to_num(result.cop_left)
+           + right[:, None] * np.nan_to_num(result.cop_right))[loaded] / total[loaded, None]
+    rows = np.minimum(np.flatnonzero(loaded), reference.sample_count - 1)
+    return np.array([signed_distance_inside(p, reference.polygon(k)) for p, k in zip(cop, rows, strict=True)])
+
+
+@pytest.fixture(scope="module")
+def default_walks():
+    return {generator: simulate(generator=generator) for generator in ("qp", "preview")}
+
+
+@pytest.mark.parametrize("generator", ["qp", "preview"])
+def test_default_walk_closed_loop(default_walks, generator):
+    result = default_walks[generator]
+    summary = result.summary
+    assert summary["generator"] == generator
+    assert summary["upright"], summary
+    final = np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2])
+    assert final < 0.01
+    assert final == pytest.approx(summary["com_error_final"])
+
+
+def test_cop_inside_the_planned_support_polygon(default_walks):
+    """Independent check on the QP run: CoP from the recorded contact forces, polygons from the plan."""
+    from mpcwalk.sim import simulation_reference
+
+    result = default_walks["qp"]
+    margins = _cop_margins_from_forces(result, simulation_reference(None, None, "hrp2like"))
+    assert len(margins) > 0.9 * result.sample_count
+    assert margins.min() > 0.0
+    assert margins.min() == pytest.approx(result.summary["cop_margin_min"], abs=2e-3)
+
+
+def test_heavier_trunk_straight_walk_ends_on_the_plan():
+    from mpcwalk.com.pipeline import plan_from_steps, straight_steps
+
+    params = robot_walking_parameters(None, "hrp2like")
+    plan = plan_from_steps(straight_steps(feet_spacing=params.feet_spacing), params)
+    result = simulate(plan, params, disturbances=Disturbances(trunk_mass_scale=1.1,
+                                                              trunk_com_offset=(0.02, 0.0, 0.0)))
+    assert result.summary["upright"]
+    assert np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2]) < 0.01
+
+
+@pytest.mark.parametrize("robot", ["talos", "g1"])
+def test_other_robots_stand(robot):
+    params = robot_walking_parameters(None, robot)
+    standing = simulate(standing_plan(params), params, robot=robot, generator="preview",
+                        sim=SimulationParameters(settle_time=1.5))
+    assert standing.summary["upright"]
+    assert standing.time[-1] >= 5.0
+    drift = np.linalg.norm(standing.com_measured[:, :2] - standing.com_measured[0, :2], axis=1)
+    assert drift.max() < 5e-3
+
+
+def test_talos_walks_the_default_walk():
+    walk = simulate(robot="talos", generator="qp")
+    assert walk.summary["upright"], walk.summary
+    assert walk.summary["com_error_final"] < 0.01

@@ -37,6 +37,7 @@ from ..body.multibody import finite_difference_motion
 from ..body.robots import robot_description
 from ..body.wholebody import WholeBodyGenerator
 from ..body.wholebody_params import WholeBodyParameters
+from ..com.cart_table import CartTable
 from ..com.online import PreviewStreaming
 from ..com.pipeline import automatic_qp_parameters, make_generator
 from ..com.qp.params import QpParameters
@@ -86,6 +87,9 @@ class _Generator:
             self.streaming.reset()
         self.name = name
         self.ratio = params.zmp_to_com_ratio
+        model = CartTable(params.sampling_period, params.com_height, params.gravity)
+        self.state_matrix, self.input_matrix = model.state_matrix, model.input_matrix
+        self.failures: list[str] = []
 
     def start(self, com_xy: np.ndarray) -> Any:
         return self.streaming.initial_state(com_xy)
@@ -100,7 +104,15 @@ class _Generator:
             state = type(state)(com_state, state.error_sum, state.sample)
         else:
             state = type(state)(com_state, state.previous_jerk, state.sample, state.cycle)
-        output = self.streaming.cycle(state, reference)
+        try:
+            output = self.streaming.cycle(state, reference)
+        except NoSolutionFound as error:
+            # Keep the previous plan for this sample: hold the last jerk (counted in the summary).
+            self.failures.append(f"sample {state.sample}: {error.status}")
+            jerk = state.previous_jerk
+            following = self.state_matrix @ com_state + np.outer(self.input_matrix, jerk)
+            return type(state)(following, jerk, state.sample + 1, state.cycle + 1), \
+                com_state[0] - self.ratio * com_state[2]
         states = output.com_states
         following = states[1] if len(states) > 1 else output.state.com_state
         zmp = com_state[0] - self.ratio * com_state[2]
@@ -186,6 +198,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     start_height = float(data.subtree_com[model.root_body][2])
     fall_time, failure = None, None
     v_previous = np.zeros(body.model.nv)
+    a_command = np.zeros(body.model.nv)
     kp, kv = model.servos.kp, model.servos.kv
     dt = sim.timestep
     joint_slice = slice(7, None)
@@ -227,11 +240,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             if control.acceleration_feedback and np.all(np.isfinite(seen.cop_in_world)):
                 pendulum = omega**2 * (seen.com_in_world[:2] - seen.cop_in_world)
                 observed[2] += control.acceleration_feedback * (pendulum - predicted[2])
-            try:
-                state, zmp_plan = loop_generator.cycle(state, observed, reference)
-            except NoSolutionFound as error:
-                failure = f"t = {reading.time:.3f} s: {error}"
-                break
+            state, zmp_plan = loop_generator.cycle(state, observed, reference)
             offset = stab.update(measured[0], measured[1], intended[0], intended[1], zmp_plan,
                                  reference.polygon(kr))
             zmp_command = stab.last_zmp_command
@@ -244,7 +253,9 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
                 failure = f"t = {reading.time:.3f} s: placo's IK failed: {error}"
                 break
             v_command = pin.difference(body.model, q_command, q_next) / period
-            a_command = (v_command - v_previous) / period
+            filter_time = control.feedforward_filter_time
+            rate = min(1.0, period / filter_time) if filter_time else 1.0
+            a_command = a_command + rate * ((v_command - v_previous) / period - a_command)
             v_previous = v_command
         shares = weight_shares(reference.support[kr], planned.zmp[kr], reference.left_foot[kr],
                                reference.right_foot[kr])
@@ -271,6 +282,9 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     result = recorder.result(description.name, "open-loop" if open_loop else generator, fall_time,
                              disturbances.impulse, wall)
     result.summary["controller_failure"] = failure
+    failures = [] if open_loop else loop_generator.failures
+    result.summary["generator_failures"] = len(failures)
+    result.summary["generator_failure_first"] = failures[0] if failures else None
     return result
 
 

@@ -128,6 +128,7 @@ def build_model(description: RobotDescription, joint_names: tuple[str, ...],
     root.add_freejoint()
     spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
                             contype=0, conaffinity=1, friction=[sim.friction, 0.005, 0.0001],
+                            solref=[sim.contact_time_constant, 1.0],
                             rgba=[0.8, 0.8, 0.8, 1.0])
     half = [0.5 * description.foot_length, 0.5 * description.foot_width, 0.5 * SOLE_THICKNESS]
     for side in Side:
@@ -136,7 +137,8 @@ def build_model(description: RobotDescription, joint_names: tuple[str, ...],
         ankle.add_site(name=f"{side.value}_sole", pos=offset)
         ankle.add_geom(name=f"{side.value}_sole", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
                        pos=offset + [0.0, 0.0, half[2]], contype=1, conaffinity=0, condim=3,
-                       friction=[sim.friction, 0.005, 0.0001], rgba=[0.2, 0.2, 0.2, 1.0])
+                       friction=[sim.friction, 0.005, 0.0001], rgba=[0.2, 0.2, 0.2, 1.0],
+                       solref=[sim.contact_time_constant, 1.0])
     trunk = _body_of(spec, description.trunk_frame)
     if disturbances.trunk_mass_scale != 1.0:
         trunk.mass = trunk.mass * disturbances.trunk_mass_scale

@@ -108,6 +108,8 @@ class SimulationParameters:
     Attributes:
         timestep: Physics step [s].
         friction: Sliding friction coefficient between the soles and the ground.
+        contact_time_constant: Time constant of MuJoCo's soft contact (``solref[0]``) [s]: the
+            smaller, the stiffer the ground (at least two physics steps).
         settle_time: Time simulated after the walk's reference ends [s].
         measurement_noise_com: Standard deviation of the measured CoM position [m].
         measurement_noise_velocity: Standard deviation of the measured CoM velocity [m/s].
@@ -120,6 +122,7 @@ class SimulationParameters:
 
     timestep: float = 0.0005
     friction: float = 1.0
+    contact_time_constant: float = 0.005
     settle_time: float = 1.0
     measurement_noise_com: float = 0.0
     measurement_noise_velocity: float = 0.0
@@ -133,6 +136,9 @@ class SimulationParameters:
         check_finite(self)
         _positive("timestep", self.timestep)
         _positive("friction", self.friction)
+        if not self.contact_time_constant >= 2.0 * self.timestep:
+            raise ParameterError("contact_time_constant", self.contact_time_constant,
+                                 f">= two physics steps ({2.0 * self.timestep:g} s)")
         for name in ("settle_time", "measurement_noise_com", "measurement_noise_velocity",
                      "measurement_noise_cop", "stop_after_fall"):
             _positive(name, getattr(self, name), allow_zero=True)
@@ -168,12 +174,15 @@ class ControlParameters:
             acceleration being :math:`\omega^2 (c - p)` with the measured CoP :math:`p`.
         com_integral_time: Time constant of the integral correction that makes the measured CoM
             reach the intended one despite model errors and contact compliance [s] (0: off).
+        feedforward_filter_time: Time constant of the low-pass filter on the commanded joint
+            accelerations of the inverse-dynamics feedforward [s] (0: none).
     """
 
     position_feedback: float = 0.0
     velocity_feedback: float = 0.0
     acceleration_feedback: float = 0.0
     com_integral_time: float = 0.2
+    feedforward_filter_time: float = 0.0
 
     def __post_init__(self) -> None:
         check_finite(self)
@@ -181,3 +190,4 @@ class ControlParameters:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ParameterError(name, getattr(self, name), "in [0, 1]")
         _positive("com_integral_time", self.com_integral_time, allow_zero=True)
+        _positive("feedforward_filter_time", self.feedforward_filter_time, allow_zero=True)
