@@ -80,8 +80,11 @@ def weight_shares(support: str, zmp: np.ndarray, left: np.ndarray, right: np.nda
 class _Generator:
     """The CoM generator fed with the measured state every cycle."""
 
-    def __init__(self, name: str, params: WalkingParameters, qp: QpParameters | None):
+    def __init__(self, name: str, params: WalkingParameters, qp: QpParameters | None,
+                 every_cycle: bool = False):
         generator = make_generator(name, params, qp)
+        self.solve_every = 1 if every_cycle or name == "preview" else generator.cycle_samples
+        self.held = 0  # samples left on the current QP jerk
         self.streaming = PreviewStreaming(generator) if name == "preview" else generator
         if hasattr(self.streaming, "reset"):
             self.streaming.reset()
@@ -104,8 +107,15 @@ class _Generator:
             state = type(state)(com_state, state.error_sum, state.sample)
         else:
             state = type(state)(com_state, state.previous_jerk, state.sample, state.cycle)
+        if self.held > 0:  # within an MPC period: the QP's jerk is held (its own model)
+            self.held -= 1
+            jerk = state.previous_jerk
+            following = self.state_matrix @ com_state + np.outer(self.input_matrix, jerk)
+            return type(state)(following, jerk, state.sample + 1, state.cycle), \
+                com_state[0] - self.ratio * com_state[2]
         try:
             output = self.streaming.cycle(state, reference)
+            self.held = self.solve_every - 1
         except NoSolutionFound as error:
             # Keep the previous plan for this sample: hold the last jerk (counted in the summary).
             self.failures.append(f"sample {state.sample}: {error.status}")
@@ -183,11 +193,12 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     else:
         tracker = WholeBodyTracker(body, reference, period)
         q_command = tracker.start(planned.com_position[0])
-        loop_generator = _Generator(generator, params, qp)
+        loop_generator = _Generator(generator, params, qp, control.replan_every_cycle)
         state = loop_generator.start(reference.zmp[0])
         stab = DcmStabilizer(stabilizer, omega, period)
         predicted = state.com_state.copy()
-        correction = np.zeros(2)
+        correction, drift = np.zeros(2), np.zeros(2)
+        pin_data = body.model.createData()
         com_target = planned.com_position[0].copy()
     inverse = InverseDynamics(body.model, (description.left_foot_frame, description.right_foot_frame))
     data.qpos[:] = model.qpos_from_configuration(q_command)
@@ -233,7 +244,14 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             error = measured - intended
             if control.com_integral_time > 0.0:  # low-pass of the offset from command to real CoM
                 rate = min(1.0, period / control.com_integral_time)
-                correction += rate * ((measured[0] - com_target[:2]) - correction)
+                if control.com_correction == "tracking":  # all between command and measurement
+                    error_now = measured[0] - com_target[:2]
+                else:  # what the planner's model gets wrong
+                    q_measured = model.configuration_from_qpos(data.qpos)
+                    error_now = measured[0] - pin.centerOfMass(body.model, pin_data, q_measured)[:2]
+                correction += rate * (error_now - correction)
+            if control.com_drift_time > 0.0:  # slow integral of what is left (compliance, slip)
+                drift += (period / control.com_drift_time) * error[0]
             observed = predicted.copy()
             observed[0] += control.position_feedback * error[0]
             observed[1] += control.velocity_feedback * error[1]
@@ -245,7 +263,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
                                  reference.polygon(kr))
             zmp_command = stab.last_zmp_command
             predicted = state.com_state.copy()
-            com_target = np.array([*(predicted[0] + offset[0] - correction), params.com_height])
+            com_target = np.array([*(predicted[0] + offset[0] - correction - drift), params.com_height])
             t_generator = time.perf_counter()
             try:
                 q_next = tracker.step(k + 1, com_target)

@@ -122,7 +122,7 @@ class SimulationParameters:
 
     timestep: float = 0.0005
     friction: float = 1.0
-    contact_time_constant: float = 0.005
+    contact_time_constant: float = 0.02
     settle_time: float = 1.0
     measurement_noise_com: float = 0.0
     measurement_noise_velocity: float = 0.0
@@ -176,6 +176,15 @@ class ControlParameters:
             reach the intended one despite model errors and contact compliance [s] (0: off).
         feedforward_filter_time: Time constant of the low-pass filter on the commanded joint
             accelerations of the inverse-dynamics feedforward [s] (0: none).
+        com_correction: What the CoM correction removes: ``"model"``, the difference between the
+            measured CoM and the planner model's CoM of the measured configuration (the model
+            error: a heavier trunk; a push does not change it), or ``"tracking"``, the whole
+            difference between the measured and the commanded CoM (also contact compliance and
+            the push's own displacement, which it then fights).
+        com_drift_time: Time constant of a slow integral of the measured CoM's error to the
+            intended one, on top of the correction [s] (0: off).
+        replan_every_cycle: Solve the QP every control cycle; otherwise once per MPC period
+            (its jerk held in between, from the observed state), as the QP is designed.
     """
 
     position_feedback: float = 0.0
@@ -183,6 +192,9 @@ class ControlParameters:
     acceleration_feedback: float = 0.0
     com_integral_time: float = 0.2
     feedforward_filter_time: float = 0.0
+    replan_every_cycle: bool = False
+    com_correction: str = "model"
+    com_drift_time: float = 2.0
 
     def __post_init__(self) -> None:
         check_finite(self)
@@ -191,3 +203,6 @@ class ControlParameters:
                 raise ParameterError(name, getattr(self, name), "in [0, 1]")
         _positive("com_integral_time", self.com_integral_time, allow_zero=True)
         _positive("feedforward_filter_time", self.feedforward_filter_time, allow_zero=True)
+        _positive("com_drift_time", self.com_drift_time, allow_zero=True)
+        if self.com_correction not in ("model", "tracking"):
+            raise ParameterError("com_correction", self.com_correction, "model or tracking")

@@ -7,10 +7,37 @@ from typing import Any
 
 import numpy as np
 
-from ..geometry import signed_distance_inside
+from ..geometry import convex_hull, signed_distance_inside, sole_rectangle
 from .measurement import CONTACT_FORCE_THRESHOLD, Measurement
 from .model import SimModel, mujoco_module
 from .result import SimulationResult
+
+
+def support_polygon(left: np.ndarray | None, right: np.ndarray | None, length: float,
+                    width: float) -> np.ndarray:
+    """Convex hull of the sole rectangles of the feet given (``x, y, z, roll, pitch, yaw`` poses)."""
+    corners = [sole_rectangle(foot[0], foot[1], foot[5], length, width)
+               for foot in (left, right) if foot is not None]
+    return corners[0] if len(corners) == 1 else convex_hull(np.vstack(corners))
+
+
+def support_margins(cop: np.ndarray, force_left: np.ndarray, force_right: np.ndarray,
+                    left_foot: np.ndarray, right_foot: np.ndarray, length: float,
+                    width: float) -> np.ndarray:
+    """Signed distance [m] of the CoP to the support polygon of the loaded feet at their planned poses.
+
+    A foot is loaded when its vertical force exceeds :data:`CONTACT_FORCE_THRESHOLD`; the polygon
+    is its planned sole rectangle, or the hull of both. NaN without contact.
+    """
+    margins = np.full(len(cop), np.nan)
+    for k in range(len(cop)):
+        on_left, on_right = force_left[k] > CONTACT_FORCE_THRESHOLD, force_right[k] > CONTACT_FORCE_THRESHOLD
+        if not (on_left or on_right) or not np.all(np.isfinite(cop[k])):
+            continue
+        polygon = support_polygon(left_foot[k] if on_left else None, right_foot[k] if on_right else None,
+                                  length, width)
+        margins[k] = signed_distance_inside(cop[k], polygon)
+    return margins
 
 
 class Recorder:
@@ -75,12 +102,9 @@ class Recorder:
         rows = np.minimum(np.arange(n), last)
         phase_index = ref.phase_index[rows]
         polygons = tuple(phase.polygon for phase in ref.schedule.phases)
-        loaded = (a["force_left"][:, 2] + a["force_right"][:, 2]) > CONTACT_FORCE_THRESHOLD
-        margins = np.full(n, np.nan)
-        for index, polygon in enumerate(polygons):
-            chosen = np.flatnonzero((phase_index == index) & loaded)
-            if len(chosen):
-                margins[chosen] = signed_distance_inside(a["cop_measured"][chosen], polygon)
+        margins = support_margins(a["cop_measured"], a["force_left"][:, 2], a["force_right"][:, 2],
+                                  ref.left_foot[rows], ref.right_foot[rows], ref.params.foot_length,
+                                  ref.params.foot_width)
         upright_until = n if fall_time is None else int(np.searchsorted(a["time"], fall_time))
         com_planned, zmp_planned = planned.com_position[rows], planned.zmp[rows]
         error = np.linalg.norm(a["com_measured"][:, :2] - com_planned[:, :2], axis=1)

@@ -38,7 +38,8 @@ class SimulationResult:
         applied_force: ``(K, 3)`` push force on the trunk [N].
         tilt: ``(K,)`` tilt of the root body [rad].
         support: ``(K,)`` planned support (``double``, ``left``, ``right``).
-        cop_margin: ``(K,)`` signed distance of the CoP to the planned support polygon [m].
+        cop_margin: ``(K,)`` signed distance of the CoP to the support polygon of the loaded feet
+            at their planned poses [m] (:func:`mpcwalk.sim.recorder.support_margins`).
         left_foot: ``(K, 6)`` planned left sole pose. right_foot: ``(K, 6)`` planned right sole.
         polygons: Planned support polygon of every sample, as phase index ``phase_index`` into
             ``phase_polygons``.
