@@ -30,7 +30,8 @@ def main() -> None:
         "default walk, QP closed loop": dict(generator="qp"),
         "default walk, preview closed loop": dict(generator="preview"),
         "default walk, open loop": dict(generator="qp", open_loop=True),
-        "seed's straight walk, trunk +10 % and CoM +2 cm, QP closed loop": dict(plan=straight, disturbances=heavy),
+        "seed's straight walk, trunk +10 % and CoM +2 cm, QP closed loop":
+            dict(plan=straight, disturbances=heavy),
         "same, open loop": dict(plan=straight, disturbances=heavy, open_loop=True),
         f"lateral push 100 N 0.1 s at {middle:.2f} s (mid single support), QP": dict(disturbances=push),
         "same push, preview closed loop": dict(generator="preview", disturbances=push),
