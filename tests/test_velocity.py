@@ -6,6 +6,7 @@ and support labels of each sample (hull by scipy), kinematic regions by matplotl
 polygon test, states by an explicit cart-table rollout of the applied jerks.
 """
 
+import json
 import math
 import warnings
 
@@ -243,3 +244,40 @@ def test_velocity_schedule_file():
         parse_velocity_schedule("0 0 0 0\n1 2 3\n")
     with pytest.raises(CommandError, match="increase"):
         parse_velocity_schedule("0 0 0 0\n1 0 0 0\n1 0 0 0\n")
+
+
+def test_set_vel_reference_command():
+    from mpcwalk.steps.commands import CommandSession, SetVelocityReference, parse_command
+
+    command = parse_command(":setVelReference 0.1 -0.05 0.2")
+    assert command == SetVelocityReference(0.1, -0.05, 0.2)
+    with pytest.raises(CommandError, match="3 argument"):
+        parse_command(":setVelReference 0.1 0")
+    with pytest.raises(CommandError, match="velocity walker"):
+        CommandSession().apply(command)
+    walker = VelocityWalker()
+    assert walker.apply_command(":setVelReference 0.1 -0.05 0.2") == walker.command
+    assert (walker.command.vx, walker.command.vy, walker.command.wz) == (0.1, -0.05, 0.2)
+    with pytest.raises(CommandError, match="only"):
+        walker.apply_command(":stepseq 0 0.095 0")
+
+
+def test_cli_velocity_walk(tmp_path, capsys):
+    from mpcwalk.cli import main
+    from mpcwalk.trajectory import read_csv
+
+    schedule = tmp_path / "velocity.txt"
+    schedule.write_text("0 0.2 0 0\n3 0 0.05 0.1\n5 0 0 0\n")
+    out = tmp_path / "walk.csv"
+    assert main(["walk", "--velocity-file", str(schedule), "--duration", "8", "--out", str(out),
+                 "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    columns = read_csv(out)
+    assert len(columns["t"]) == summary["samples"] == 1600
+    assert summary["zmp_margin_min_m"] >= -1e-9 and summary["steps"] >= 3
+    assert abs(columns["com_vx"][-1]) < 0.01  # stopping
+    assert main(["walk", "--velocity", "1 0 0", "--duration", "2"]) == 2
+    error = capsys.readouterr().err
+    assert "vx=1" in error and len(error.strip().splitlines()) == 1
+    assert main(["walk", "--velocity", "0.1 0", "--duration", "2"]) == 2
+    assert "VX VY WZ" in capsys.readouterr().err

@@ -18,6 +18,7 @@ from .common import (
     generate,
     walking_parameters,
 )
+from .velocity import add_velocity_arguments, run_velocity, wants_velocity
 from .wholebody import add_wholebody_arguments, fit_to_robot, run_wholebody
 
 
@@ -32,12 +33,15 @@ def add_parser(commands) -> None:
     walk.add_argument("--plot", type=Path, help="figure file (.png, .svg, .pdf)")
     walk.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_wholebody_arguments(walk)
+    add_velocity_arguments(walk)
     walk.set_defaults(handler=command_walk)
 
 
 def command_walk(args: argparse.Namespace) -> int:
     """``mpcwalk walk``."""
     check_output_flags(args, (".npz",) if args.whole_body else TRAJECTORY_SUFFIXES)
+    if wants_velocity(args):
+        return run_velocity(args)
     params = walking_parameters(args)
     limits = None
     if args.whole_body or args.robot is not None:  # a walk fitted to the robot

@@ -20,6 +20,10 @@ Commands (units as in the seed's interface):
 ``:comheight m``             ``com_height`` [m]
 ``:samplingperiod s``        ``sampling_period`` [s]
 ``:previewcontroltime s``    ``preview_time`` [s]
+``:setVelReference vx vy w`` walking velocity [m/s, m/s, rad/s], robot frame (jrl-walkgen's
+                             ``ZMPVelocityReferencedQP``): parsed here into
+                             :class:`SetVelocityReference`, executed by the velocity walker
+                             (:meth:`mpcwalk.com.velocity.VelocityWalker.apply_command`)
 ===========================  ===================================================================
 
 Errors: text that cannot be read raises :class:`~mpcwalk.errors.CommandError` naming the
@@ -116,8 +120,23 @@ class SetParameter:
         return _COMMAND_OF_PARAMETER.get(self.name, f"SetParameter({self.name})")
 
 
+@dataclass(frozen=True)
+class SetVelocityReference:
+    """``:setVelReference vx vy vyaw``: the walking velocity in the robot's frame.
+
+    Attributes:
+        vx: Forward velocity [m/s].
+        vy: Lateral velocity, to the left [m/s].
+        vyaw: Yaw rate [rad/s] (radians, as jrl-walkgen's ``Local.Yaw``).
+    """
+
+    vx: float
+    vy: float
+    vyaw: float
+
+
 #: Any parsed command.
-Command = StepSeq | Arc | ArcCentered | LastSupport | Finish | SetParameter
+Command = StepSeq | Arc | ArcCentered | LastSupport | Finish | SetParameter | SetVelocityReference
 
 _FOOT_CODES = {1.0: Side.LEFT, -1.0: Side.RIGHT}
 
@@ -178,7 +197,12 @@ def _parse_parameter(command: str, tokens: list[str]) -> SetParameter:
     return SetParameter(name, to_si(value))
 
 
+def _parse_velocity(command: str, tokens: list[str]) -> SetVelocityReference:
+    return SetVelocityReference(*_expect(command, tokens, 3, "vx [m/s] vy [m/s] vyaw [rad/s]"))
+
+
 _PARSERS: dict[str, _Parser] = {
+    ":setVelReference": _parse_velocity,
     ":stepseq": _parse_stepseq,
     ":arc": _parse_arc,
     ":arccentered": _parse_arc,
@@ -324,7 +348,14 @@ def _apply_parameter(session: CommandSession, command: SetParameter) -> CommandS
     return replace(session, params=params)
 
 
+def _apply_velocity(session: CommandSession, command: SetVelocityReference) -> CommandSession:
+    raise CommandError(":setVelReference", "a velocity command drives the velocity walker "
+                       "(mpcwalk.com.velocity.VelocityWalker.apply_command, or mpcwalk walk "
+                       "--velocity), not a footstep session")
+
+
 _HANDLERS: dict[type, Callable[[CommandSession, Command], CommandSession]] = {
+    SetVelocityReference: _apply_velocity,
     StepSeq: _apply_stepseq,
     Arc: _apply_arc,
     ArcCentered: _apply_arc,

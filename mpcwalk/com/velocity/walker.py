@@ -36,7 +36,7 @@ import numpy as np
 from ...errors import CommandError, ParameterError
 from ...params import WalkingParameters, samples_in
 from ...steps.footsteps import Footstep, FootstepPlan, Side, standing_feet
-from ...steps.reference import zmp_reference
+from ...steps.reference import ZmpReference, zmp_reference
 from ...trajectory import WalkTrajectory
 from ..online import truncate_reference
 from ..qp.params import QpParameters
@@ -153,6 +153,22 @@ class VelocityWalker:
                                "start a new VelocityWalker from its final feet")
         self.command = command
         return command
+
+    def apply_command(self, command: Any) -> VelocityCommand:
+        """Apply ``:setVelReference vx vy vyaw`` (a line, or the parsed value).
+
+        Raises:
+            CommandError: For any other command (footstep commands belong to
+                :class:`~mpcwalk.com.online.OnlineWalker`), or a malformed line.
+        """
+        from ...steps import commands
+
+        if isinstance(command, str):
+            command = commands.parse_command(command)
+        if not isinstance(command, commands.SetVelocityReference):
+            raise CommandError(str(command), "the velocity walker takes :setVelReference vx vy vyaw "
+                               "only; footstep commands drive OnlineWalker")
+        return self.set_velocity(command.vx, command.vy, command.vyaw)
 
     # ----------------------------------------------------------------------------- planning
     def _update_start(self) -> None:
@@ -335,12 +351,15 @@ class VelocityWalker:
         left, right = self.standing
         return FootstepPlan(left, right, tuple(self.supports) or (left,))
 
-    def trajectory(self) -> WalkTrajectory:
-        """The samples walked so far as a :class:`~mpcwalk.trajectory.WalkTrajectory`.
+    def reference(self) -> ZmpReference:
+        """The reference of the samples walked: phases, feet and polygons of the chosen plan.
 
-        ``diagnostics`` holds per cycle ``cycle_times``, ``build_times``, ``solve_times`` [s],
-        ``statuses``, ``iterations``, ``active_rows``, ``rows``, ``footstep_variables`` and
-        ``commands``, and the settings.
+        Built by :func:`~mpcwalk.steps.reference.zmp_reference` from :attr:`plan` with the
+        initial phase ending at the first ZMP shift; its ZMP is the centring reference the QP
+        tracked.
+
+        Raises:
+            CommandError: Before the first cycle.
         """
         count, period = self.sample, self.params.sampling_period
         if count == 0:
@@ -354,9 +373,17 @@ class VelocityWalker:
         if self.final is not None:
             final = max(1, count - (self.start + self.final * step + self.double)) * period
         params = replace(self.params, initial_phase_time=initial, final_phase_time=final)
-        reference = zmp_reference(self.plan, params)
-        reference = truncate_reference(reference, count)
-        reference = replace(reference, zmp=np.array(self._centres[:count]))
+        reference = truncate_reference(zmp_reference(self.plan, params), count)
+        return replace(reference, zmp=np.array(self._centres[:count]))
+
+    def trajectory(self) -> WalkTrajectory:
+        """The samples walked so far as a :class:`~mpcwalk.trajectory.WalkTrajectory`.
+
+        ``diagnostics`` holds per cycle ``cycle_times``, ``build_times``, ``solve_times`` [s],
+        ``statuses``, ``iterations``, ``active_rows``, ``rows``, ``footstep_variables`` and
+        ``commands``, and the settings.
+        """
+        reference = self.reference()
         cycles = self._cycles
         names = {"cycle_time": "cycle_times", "build_time": "build_times", "solve_time": "solve_times",
                  "iterations": "iterations", "active_rows": "active_rows", "rows": "rows",
@@ -369,8 +396,11 @@ class VelocityWalker:
                             "samples_per_cycle": self.m, "solver": self.qp.solver,
                             "period": self.qp.period, "horizon_time": self.qp.horizon_time,
                             "weights": {"velocity": self.qp.velocity_weight,
+                                        "forward_velocity": self.qp.forward_velocity_weight,
+                                        "lateral_velocity": self.qp.lateral_velocity_weight,
                                         "zmp_centering": self.qp.zmp_centering_weight,
-                                        "jerk": self.qp.jerk_weight},
+                                        "jerk": self.qp.jerk_weight,
+                                        "stop_centering": self.qp.stop_centering_weight},
                             "plan": self.plan})
         return WalkTrajectory.from_states(reference, np.concatenate(self._states),
                                           np.concatenate(self._jerks), self.name, diagnostics)

@@ -1,0 +1,124 @@
+"""``mpcwalk walk --velocity "VX VY WZ" --duration S`` or ``--velocity-file F``: QP-chosen footsteps."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+import warnings
+
+from ..com.pipeline import walk_summary
+from ..com.velocity import (
+    VelocityQpParameters,
+    VelocitySchedule,
+    VelocityWalker,
+    parse_velocity_schedule,
+    velocity_walking_parameters,
+)
+from ..com.velocity.params import SOLVERS, VelocityCommand
+from ..errors import CommandError, MpcwalkError, VelocityClampedWarning
+from ..output import OutputFiles
+
+
+def add_velocity_arguments(parser: argparse.ArgumentParser) -> None:
+    """The velocity-walk flags of ``walk``."""
+    group = parser.add_argument_group("velocity walk (Herdt 2010: the QP chooses the footsteps)")
+    group.add_argument("--velocity", metavar='"VX VY WZ"',
+                       help="walk at this velocity, robot frame [m/s m/s rad/s]; 0.7 / 0.1 s single / "
+                       "double support unless --single-support / --double-support are given")
+    group.add_argument("--velocity-file", type=argparse.FileType("r"), metavar="FILE",
+                       help="a velocity schedule: lines 't vx vy wz' [s m/s m/s rad/s], t from 0")
+    group.add_argument("--duration", type=float, default=10.0,
+                       help="length of the velocity walk [s] (default %(default)s)")
+    group.add_argument("--clamp-velocity", action="store_true",
+                       help="clamp a velocity beyond the kinematic region (with a warning) instead of "
+                       "refusing it")
+    group.add_argument("--velocity-solver", choices=SOLVERS, default="daqp",
+                       help="QP back end of the velocity walk (default %(default)s)")
+
+
+def wants_velocity(args: argparse.Namespace) -> bool:
+    """Whether ``walk`` was asked for a velocity walk."""
+    return getattr(args, "velocity", None) is not None or getattr(args, "velocity_file", None) is not None
+
+
+def velocity_schedule(args: argparse.Namespace) -> VelocitySchedule:
+    """The schedule of ``--velocity`` or ``--velocity-file``.
+
+    Raises:
+        CommandError: For both flags, or a malformed value.
+    """
+    if args.velocity is not None and args.velocity_file is not None:
+        raise CommandError("--velocity", "give --velocity or --velocity-file, not both")
+    if args.velocity_file is not None:
+        with args.velocity_file as stream:
+            return parse_velocity_schedule(stream.read(), args.velocity_file.name)
+    try:
+        values = [float(token) for token in args.velocity.split()]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise CommandError("--velocity", f'expected three numbers "VX VY WZ" [m/s m/s rad/s], got '
+                           f"{args.velocity!r}")
+    return VelocitySchedule.constant(VelocityCommand(*values))
+
+
+def run_velocity(args: argparse.Namespace) -> int:
+    """Run the velocity walk of ``walk`` and write its outputs."""
+    if args.whole_body:
+        raise MpcwalkError("--whole-body with --velocity: run the walk, save it with --out walk.npz; "
+                           "whole-body tracking of a velocity walk from the command line is not wired yet")
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise CommandError("--duration", f"must be a positive number of seconds, got {args.duration!r}")
+    schedule = velocity_schedule(args)
+    params = velocity_walking_parameters(
+        single_support_time=args.single_support, double_support_time=args.double_support,
+        step_height=args.step_height, com_height=args.com_height, sampling_period=args.sampling_period,
+        preview_time=args.preview_time, gravity=args.gravity)
+    region = None
+    if args.robot is not None:
+        from ..body.kinematic_region import robot_kinematic_region
+
+        region = robot_kinematic_region(args.robot)
+    qp = VelocityQpParameters(solver=args.velocity_solver,
+                              on_infeasible_command="clamp" if args.clamp_velocity else "error")
+    walker = VelocityWalker(params, qp, region)
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", VelocityClampedWarning)
+        while walker.time < args.duration - 1e-9:
+            command = schedule.at(walker.time)
+            if command != walker.command:
+                walker.set_velocity(command.vx, command.vy, command.wz)
+            walker.advance()
+    elapsed = time.perf_counter() - start
+    notes = sorted({str(w.message) for w in caught})
+    for note in notes:
+        print(f"mpcwalk: warning: {note}", file=sys.stderr)
+    trajectory, reference, plan = walker.trajectory(), walker.reference(), walker.plan
+    summary = walk_summary(trajectory, reference)
+    summary.update({"steps": plan.step_count, "generation_time_s": elapsed,
+                    "footsteps": [[s.x, s.y, s.yaw, s.side.value] for s in plan.supports]})
+    with OutputFiles() as outputs:
+        if args.out:
+            trajectory.save(outputs.stage(args.out))
+            summary["out"] = str(args.out)
+        if args.plot:
+            from ..plot import plot_walk
+
+            plot_walk(reference, trajectory, outputs.stage(args.plot),
+                      title=f"velocity QP: {plan.step_count} steps chosen, ZMP and CoM")
+            summary["plot"] = str(args.plot)
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(f"{summary['steps']} steps chosen by the velocity QP, {summary['duration_s']:.2f} s walk "
+              f"in {elapsed * 1e3:.0f} ms ({len(trajectory.diagnostics['cycle_times'])} cycles, "
+              f"solver {qp.solver})")
+        print(f"ZMP margin in its support polygon min {summary['zmp_margin_min_m'] * 100:.2f} cm")
+        for key in ("out", "plot"):
+            if key in summary:
+                print(f"wrote {summary[key]}")
+    return 0
