@@ -160,7 +160,7 @@ def test_unknown_command_lists_the_known_ones():
     error = assert_command_error(lambda: parse_command(":walk 1 2"), ":walk", "unknown command")
     for name in KNOWN_COMMANDS:
         assert name in error.reason
-    assert len(KNOWN_COMMANDS) == 12
+    assert len(KNOWN_COMMANDS) == 13  # with :setVelReference (velocity walk)
 
 
 @pytest.mark.parametrize(

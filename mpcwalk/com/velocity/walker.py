@@ -43,6 +43,7 @@ from ..qp.params import QpParameters
 from ..qp.problem import prediction
 from ..qp.sampling import KeySampler
 from .command import allowed_command
+from .diagnostics import cycle_diagnostics
 from .horizon import FootRef, HorizonPlan, Timing
 from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
 from .problem import VelocityCycle, VelocityQp, describe_cycle
@@ -384,24 +385,8 @@ class VelocityWalker:
         ``commands``, and the settings.
         """
         reference = self.reference()
-        cycles = self._cycles
-        names = {"cycle_time": "cycle_times", "build_time": "build_times", "solve_time": "solve_times",
-                 "iterations": "iterations", "active_rows": "active_rows", "rows": "rows",
-                 "footstep_variables": "footstep_variables"}
-        diagnostics: dict[str, Any] = {plural: np.array([c[key] for c in cycles])
-                                       for key, plural in names.items()}
-        diagnostics["statuses"] = [c["status"] for c in cycles]
-        diagnostics["commands"] = np.array([c["command"] for c in cycles])
-        diagnostics.update({"cycle_samples": np.arange(len(cycles)) * self.m,
-                            "samples_per_cycle": self.m, "solver": self.qp.solver,
-                            "period": self.qp.period, "horizon_time": self.qp.horizon_time,
-                            "weights": {"velocity": self.qp.velocity_weight,
-                                        "forward_velocity": self.qp.forward_velocity_weight,
-                                        "lateral_velocity": self.qp.lateral_velocity_weight,
-                                        "zmp_centering": self.qp.zmp_centering_weight,
-                                        "jerk": self.qp.jerk_weight,
-                                        "stop_centering": self.qp.stop_centering_weight},
-                            "plan": self.plan})
+        diagnostics = cycle_diagnostics(self._cycles, self.qp, self.m)
+        diagnostics["plan"] = self.plan
         return WalkTrajectory.from_states(reference, np.concatenate(self._states),
                                           np.concatenate(self._jerks), self.name, diagnostics)
 
