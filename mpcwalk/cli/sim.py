@@ -9,6 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..com.pipeline import GENERATORS
+from ..output import OutputFiles
 from .common import add_walk_arguments, check_output_flags, footstep_plan, qp_parameters, walking_parameters
 from .wholebody import fit_to_robot
 
@@ -68,18 +69,22 @@ def command_sim(args: argparse.Namespace) -> int:
                       qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer,
                       progress=not args.no_progress, fit_to_robot=False)
     summary = dict(result.summary)
-    if args.out is not None:
-        summary["out"] = str(result.save_npz(args.out))
-    if args.plot is not None:
-        summary["plot"] = str(plot_simulation(result, args.plot))
-    if args.html is not None:
-        summary["html"] = str(write_simulation_html(result, args.html))
-    text = json.dumps(summary, indent=1)
+    with OutputFiles() as outputs:  # all files or none
+        if args.out is not None:
+            result.save_npz(outputs.stage(args.out))
+            summary["out"] = str(args.out)
+        if args.plot is not None:
+            plot_simulation(result, outputs.stage(args.plot))
+            summary["plot"] = str(args.plot)
+        if args.html is not None:
+            write_simulation_html(result, outputs.stage(args.html))
+            summary["html"] = str(args.html)
+        text = json.dumps(summary, indent=1)
+        if args.summary_json and args.summary_json != "-":
+            outputs.stage(args.summary_json).write_text(text + "\n")
     if args.summary_json == "-":
         print(text)
     else:
-        if args.summary_json:
-            Path(args.summary_json).write_text(text + "\n")
         fall = "upright" if summary["upright"] else f"FELL at t = {summary['fall_time']:.2f} s"
         print(f"{summary['robot']} ({summary['generator']}): {fall}, max tilt "
               f"{summary['max_tilt_deg']:.1f} deg, final CoM error {summary['com_error_final'] * 100:.2f} cm "
