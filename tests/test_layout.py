@@ -172,3 +172,22 @@ def test_wheel_ships_the_robots_folder(wheel):
     modules_in_wheel = {name for name in names if name.endswith(".py") and name.startswith("mpcwalk/")}
     for path in PACKAGE.rglob("*.py"):
         assert str(path.relative_to(ROOT)) in modules_in_wheel, path
+
+
+def test_readme_layout_names_every_module():
+    readme = (ROOT / "README.md").read_text()
+    begin = readme.index("```\nmpcwalk/", readme.index("## Layout"))
+    block = readme[begin: readme.index("\n```", begin + 4)]
+    named: dict[str, set[str]] = {}
+    current = None
+    for line in block.splitlines()[1:]:
+        words = line.split()
+        if words and words[0].endswith("/"):
+            current = "." if words[0] == "mpcwalk/" else words[0].rstrip("/")
+            words = [word for word in words[1:] if word != "root:"]
+        if current is not None:
+            named.setdefault(current, set()).update(words)
+    missing = [str(path.relative_to(ROOT)) for path in sorted(PACKAGE.rglob("*.py"))
+               if path.name not in ("__init__.py", "__main__.py")
+               and path.stem not in named.get(str(path.parent.relative_to(PACKAGE)), set())]
+    assert not missing, f"the README's layout block does not name: {missing}"
