@@ -18,7 +18,7 @@ from ..com.pipeline import (
 from ..com.qp.factory import solver_names
 from ..com.qp.params import QpParameters
 from ..errors import MpcwalkError
-from ..output import OutputError, check_suffix
+from ..output import OutputError, OutputFiles, check_suffix
 from ..params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
 from ..steps.footsteps import FootstepPlan
 from ..steps.reference import ZmpReference
@@ -146,3 +146,18 @@ def generate(reference: ZmpReference, params: WalkingParameters, generator: str,
     """Run one generator, configured by the flags, on a reference."""
     qp = qp_parameters(args, params) if generator == "qp" else None
     return make_generator(generator, params, qp, weights).run(reference)
+
+
+def write_walk_outputs(args: argparse.Namespace, reference: ZmpReference, trajectory: WalkTrajectory,
+                       summary: dict, title: str) -> None:
+    """Write ``--out`` and ``--plot`` together (all files or none) and note them in ``summary``."""
+    with OutputFiles() as outputs:  # all files or none
+        if args.out:
+            trajectory.save(outputs.stage(args.out))
+            summary["out"] = str(args.out)
+        if args.plot:
+            from ..plot import plot_walk  # noqa: PLC0415 (matplotlib only when a figure is asked for)
+
+            plot_walk(reference, trajectory, outputs.stage(args.plot), title=title)
+            summary["plot"] = str(args.plot)
+

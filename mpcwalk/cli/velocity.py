@@ -19,7 +19,7 @@ from ..com.velocity import (
 )
 from ..com.velocity.params import SOLVERS, VelocityCommand
 from ..errors import CommandError, MpcwalkError, VelocityClampedWarning
-from ..output import OutputFiles
+from .common import write_walk_outputs
 
 
 def add_velocity_arguments(parser: argparse.ArgumentParser) -> None:
@@ -101,16 +101,8 @@ def run_velocity(args: argparse.Namespace) -> int:
     summary = walk_summary(trajectory, reference)
     summary.update({"steps": plan.step_count, "generation_time_s": elapsed,
                     "footsteps": [[s.x, s.y, s.yaw, s.side.value] for s in plan.supports]})
-    with OutputFiles() as outputs:
-        if args.out:
-            trajectory.save(outputs.stage(args.out))
-            summary["out"] = str(args.out)
-        if args.plot:
-            from ..plot import plot_walk
-
-            plot_walk(reference, trajectory, outputs.stage(args.plot),
-                      title=f"velocity QP: {plan.step_count} steps chosen, ZMP and CoM")
-            summary["plot"] = str(args.plot)
+    write_walk_outputs(args, reference, trajectory, summary,
+                       f"velocity QP: {plan.step_count} steps chosen, ZMP and CoM")
     if args.json:
         print(json.dumps(summary, indent=1))
     else:

@@ -8,7 +8,6 @@ import time
 from pathlib import Path
 
 from ..com.pipeline import GENERATORS, walk_summary
-from ..output import OutputFiles
 from ..steps.reference import zmp_reference
 from .common import (
     TRAJECTORY_SUFFIXES,
@@ -17,6 +16,7 @@ from .common import (
     footstep_plan,
     generate,
     walking_parameters,
+    write_walk_outputs,
 )
 from .velocity import add_velocity_arguments, run_velocity, wants_velocity
 from .wholebody import add_wholebody_arguments, fit_to_robot, run_wholebody
@@ -57,16 +57,8 @@ def command_walk(args: argparse.Namespace) -> int:
     summary = walk_summary(trajectory, reference)
     summary["steps"] = plan.step_count
     summary["generation_time_s"] = elapsed
-    with OutputFiles() as outputs:  # all files or none
-        if args.out:
-            trajectory.save(outputs.stage(args.out))
-            summary["out"] = str(args.out)
-        if args.plot:
-            from ..plot import plot_walk
-
-            plot_walk(reference, trajectory, outputs.stage(args.plot),
-                      title=f"{args.generator}: {plan.step_count} steps, ZMP and CoM")
-            summary["plot"] = str(args.plot)
+    write_walk_outputs(args, reference, trajectory, summary,
+                       f"{args.generator}: {plan.step_count} steps, ZMP and CoM")
     if args.json:
         print(json.dumps(summary, indent=1))
     else:
