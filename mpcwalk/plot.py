@@ -27,6 +27,17 @@ _STYLES = ("-", "--", "-.", ":")
 REFERENCE_STYLE = {"color": "0.1", "lw": 0.9, "ls": (0, (4, 2)), "zorder": 10}
 
 
+
+def save_figure(figure, path: str | Path, dpi: int = 110) -> Path:
+    """Write a figure atomically (format from the suffix) and close it; returns the path."""
+    path = Path(path)
+    try:
+        with atomic_path(path) as temporary:
+            figure.savefig(temporary, dpi=dpi, format=path.suffix.lstrip(".").lower() or None)
+    finally:
+        plt.close(figure)
+    return path
+
 def plot_time_axes(axes_pair, trajectories: Sequence[WalkTrajectory], labels: Sequence[str]) -> None:
     """ZMP reference, ZMP and CoM against time, x on the first axes, y on the second."""
     for axis_index, (axes, name) in enumerate(zip(axes_pair, "xy")):
@@ -140,13 +151,7 @@ def plot_walk(
     plot_footprints(figure.add_subplot(grid[:, 1]), reference, trajectories, labels)
     if title:
         figure.suptitle(title)
-    path = Path(path)
-    try:
-        with atomic_path(path) as temporary:
-            figure.savefig(temporary, dpi=110, format=path.suffix.lstrip(".").lower() or None)
-    finally:
-        plt.close(figure)
-    return path
+    return save_figure(figure, path, dpi=110)
 
 
 #: Colours of the multibody ZMP of the first and second stage in every panel.
@@ -201,10 +206,4 @@ def plot_wholebody(
                     extra_paths=[(label, zmp, c) for (label, zmp), c in zip(stages, STAGE_COLOURS)])
     if title:
         figure.suptitle(title)
-    path = Path(path)
-    try:
-        with atomic_path(path) as temporary:
-            figure.savefig(temporary, dpi=100, format=path.suffix.lstrip(".").lower() or None)
-    finally:
-        plt.close(figure)
-    return path
+    return save_figure(figure, path, dpi=100)

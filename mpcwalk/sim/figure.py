@@ -23,7 +23,7 @@ def plot_simulation(result: SimulationResult, path: str | Path, title: str = "")
     """
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    from .. import plot  # noqa: F401, PLC0415 (selects the Agg back end)
+    from ..plot import save_figure  # noqa: PLC0415 (also selects the Agg back end)
 
     r = result
     figure = plt.figure(figsize=(12, 8))
@@ -72,10 +72,7 @@ def plot_simulation(result: SimulationResult, path: str | Path, title: str = "")
                     f"error {100 * s.get('com_error_final', np.nan):.2f} cm, max tilt "
                     f"{s.get('max_tilt_deg', 0):.1f} deg")
     figure.tight_layout()
-    path = Path(path)
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path, dpi=110)
 
 
 def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:

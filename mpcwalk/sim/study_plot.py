@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..plot import save_figure  # noqa: E402
+
 #: Readable names of the push times.
 PHASE_LABELS = {"single_start": "start of\nsingle support", "single_middle": "mid\nsingle support",
                 "double": "double\nsupport"}
@@ -67,6 +69,4 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
     figure.suptitle(title or f"Largest push survived ({first['robot']}, {first['model']}, "
                     f"force held {first['push_duration']:g} s; thin line: up to the first failure)")
     figure.tight_layout(rect=(0.0, 0.1, 1.0, 1.0))
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path, dpi=120)
