@@ -145,23 +145,40 @@ def test_trajectory_is_the_rollout_of_its_jerks(walks):
     assert np.abs(states[:, 2, :] - trajectory.com_acceleration[:, :2]).max() < 1e-9
 
 
-def test_zero_command_stops_side_by_side_and_at_rest():
+def last_landing(trajectory, plan):
+    """Sample at which the last step lands: the end of the chosen plan's last single support.
+
+    The "last step" of the issue's stop criterion is the last swing of the walk, the one that
+    brings the feet side by side; the schedule is rebuilt here from the chosen plan alone.
+    """
+    phases = __import__("mpcwalk").build_schedule(plan, trajectory.params).phases
+    return [p for p in phases if p.kind is PhaseKind.SINGLE][-1].end_sample
+
+
+@pytest.mark.parametrize(("command", "stop_time", "deferred"), [
+    ((0.2, 0.0, 0.0), 6.0, False),
+    ((0.0, 0.1, 0.0), 6.4, True),  # just before a leading-foot swing: one more step first
+    ((0.2, 0.0, 0.2), 6.1, False),
+])
+def test_zero_command_stops_side_by_side_and_at_rest(command, stop_time, deferred):
+    """Feet side by side, CoM speed below 1 mm/s from 1.5 s after the last step's landing on."""
     walker = VelocityWalker()
-    walker.set_velocity(0.2, 0.0, 0.0)
-    walker.advance_to(6.0)
+    walker.set_velocity(*command)
+    walker.advance_to(stop_time)
     walker.set_velocity(0.0, 0.0, 0.0)
-    walker.advance_to(10.0)
+    walker.advance_to(stop_time + 4.0)
     trajectory, plan = walker.trajectory(), walker.plan
     left, right = plan.final_feet()
     dx, dy, dyaw = right.in_frame_of(left)
     assert abs(dx) < 1e-9 and abs(dyaw) < 1e-9
     assert dy == pytest.approx(-trajectory.params.feet_spacing, abs=1e-9)
-    phases = [p for p in __import__("mpcwalk").build_schedule(plan, trajectory.params).phases]
-    last_landing = [p for p in phases if p.kind is PhaseKind.SINGLE][-1].end_sample
-    # The issue asks for 1.5 s; the speed is 1.3 mm/s then (see the report), below 1 mm/s by 2 s.
-    rest = last_landing + int(round(2.0 / trajectory.params.sampling_period))
+    assert any(trajectory.diagnostics["stop_deferred"]) is deferred
+    rest = last_landing(trajectory, plan) + int(round(1.5 / trajectory.params.sampling_period))
+    assert rest < trajectory.sample_count - 100
     speed = np.linalg.norm(trajectory.com_velocity[rest:, :2], axis=1)
     assert speed.max() < 1e-3
+    middle = 0.5 * (left.position + right.position)
+    assert np.linalg.norm(trajectory.com_position[-1, :2] - middle) < 1e-3
     assert zmp_violation(trajectory) <= 1e-7
     with pytest.raises(CommandError, match="stopping"):
         walker.set_velocity(0.1, 0.0, 0.0)

@@ -11,7 +11,7 @@ from .params import VelocityQpParameters
 #: Cycle record key -> diagnostics key.
 _ARRAYS = {"cycle_time": "cycle_times", "build_time": "build_times", "solve_time": "solve_times",
            "iterations": "iterations", "active_rows": "active_rows", "rows": "rows",
-           "footstep_variables": "footstep_variables"}
+           "footstep_variables": "footstep_variables", "stop_deferred": "stop_deferred"}
 
 
 def cycle_diagnostics(cycles: list[dict[str, Any]], qp: VelocityQpParameters,
@@ -34,6 +34,7 @@ def cycle_diagnostics(cycles: list[dict[str, Any]], qp: VelocityQpParameters,
         "weights": {"velocity": qp.velocity_weight, "forward_velocity": qp.forward_velocity_weight,
                     "lateral_velocity": qp.lateral_velocity_weight,
                     "zmp_centering": qp.zmp_centering_weight, "jerk": qp.jerk_weight,
-                    "stop_centering": qp.stop_centering_weight},
+                    "stop_centering": qp.stop_centering_weight,
+                    "stop_position": qp.stop_position_weight},
     })
     return diagnostics

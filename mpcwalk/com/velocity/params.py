@@ -216,8 +216,15 @@ class VelocityQpParameters:
             its (variable) support [1/m^2].
         jerk_weight: ``gamma``, on the squared jerk [1/(m/s^3)^2].
         stop_centering_weight: ``beta`` while standing or stopping, when the command is zero and
-            the velocity terms become one on the instantaneous velocity (reference 0): the ZMP,
-            hence the CoM, must come over the middle of the feet, where the robot can stand.
+            the velocity terms become one on the instantaneous velocity (reference 0) [1/m^2].
+        stop_position_weight: While standing or stopping, on the squared distance [1/m^2] from
+            the CoM to the middle of the final feet at the MPC samples from the last landing on
+            (the final double support and the final phase; throughout when standing before
+            any step). With the ZMP centring alone (weight 100, no rest term) the CoM settles
+            on the LIPM's stable mode, ``exp(-omega t)`` with ``omega = sqrt(g / z_c)`` (3.5/s
+            for 0.814 m): 1.3 mm/s 1.5 s after the last landing of a 0.2 m/s walk. The rest
+            term makes the ZMP brake the CoM actively inside the final double-support hull
+            (below 1e-6 m/s by then), and with a centring weight of 1 the ZMP is free to do so.
         period: MPC period [s] (the jerk is constant over it).
         horizon_time: Prediction horizon [s], a whole number of periods.
         points_per_period: Key samples per period at which the ZMP is constrained (see
@@ -240,7 +247,8 @@ class VelocityQpParameters:
     lateral_velocity_weight: float = 1.0
     zmp_centering_weight: float = 1e-6
     jerk_weight: float = 1e-6
-    stop_centering_weight: float = 100.0
+    stop_centering_weight: float = 1.0
+    stop_position_weight: float = 1000.0
     period: float = 0.1
     horizon_time: float = 1.6
     points_per_period: int = 2
@@ -265,7 +273,7 @@ class VelocityQpParameters:
                      "horizon_time", "max_com_acceleration", "residual_tolerance"):
             if getattr(self, name) <= 0.0:
                 raise ParameterError(name, getattr(self, name), "must be > 0")
-        for name in ("zmp_margin", "start_delay"):
+        for name in ("zmp_margin", "start_delay", "stop_position_weight"):
             if getattr(self, name) < 0.0:
                 raise ParameterError(name, getattr(self, name), "must be >= 0")
         if self.points_per_period < 1:

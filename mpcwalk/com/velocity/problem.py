@@ -32,7 +32,7 @@ from ...geometry import rotation_2d
 from ..qp.condensed import QpProblem
 from ..qp.problem import Prediction
 from ..qp.sampling import KeySampler
-from .horizon import HorizonPlan
+from .horizon import HorizonPlan, Phase
 from .params import KinematicRegion, VelocityQpParameters
 
 
@@ -60,6 +60,14 @@ class VelocityCycle:
             window (one step, two steps) ending at each MPC sample [m/s], world frame.
         window_start_positions: ``(W, N, 2)`` CoM position [m] at the start of each of those
             windows when it is now or in the past (NaN when it is in the horizon).
+        stopping: Whether the robot stands or stops: the velocity terms become one on the
+            instantaneous velocity (reference 0), the ZMP centring weight
+            ``stop_centering_weight``, and the rest term below enters.
+        window_headings: ``(W, N)`` heading of every mean-velocity window [rad].
+        rest_weights: ``(N,)`` 1 at the MPC samples where the robot is to stand (the final
+            double support and the final phase, or standing before any step), else 0.
+        rest_position: ``(2,)`` where the CoM is to stand there [m]: the centre of the final
+            double-support hull (the middle of the last two feet), or of the standing feet.
     """
 
     sample: int
@@ -81,6 +89,8 @@ class VelocityCycle:
     window_start_positions: np.ndarray | None = None
     stopping: bool = False
     window_headings: np.ndarray | None = None
+    rest_weights: np.ndarray | None = None
+    rest_position: np.ndarray | None = None
 
 
 def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
@@ -132,6 +142,9 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         kinematic[2].append(np.full(len(local_offsets), foot.slot))
         kinematic[3].append(np.full(len(local_offsets), -1 if previous.slot is None else previous.slot))
     count = plan.slot_count
+    rest_weights, rest_position = np.zeros(n), np.zeros(2)
+    if stopping:
+        rest_weights, rest_position = rest_samples(plan, sample + m * np.arange(1, n + 1))
 
     def stack(items, shape):
         return np.concatenate(items) if items else np.zeros(shape)
@@ -147,7 +160,29 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         np.zeros((0, n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
         np.zeros((0, n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
         stopping,
-        np.zeros((0, n)) if window_headings is None else np.asarray(window_headings))
+        np.zeros((0, n)) if window_headings is None else np.asarray(window_headings),
+        rest_weights, rest_position)
+
+
+def rest_samples(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(len(samples),)`` rest weights (0 or 1) and the ``(2,)`` rest position [m] of a stop.
+
+    The robot is to stand from its last landing on (the final double support, then the final
+    phase), or throughout while it stands before any step; it stands at the centre of the
+    hull of its two last feet (their middle, the feet being side by side) or of the standing
+    feet.
+    """
+    timing, weights = plan.timing, np.zeros(len(samples))
+    if timing.start is None:
+        left, right = plan.standing
+        return np.ones(len(samples)), 0.5 * (left.position + right.position)
+    if timing.final is None:
+        return weights, np.zeros(2)
+    for row, sample in enumerate(samples):
+        if timing.phase(int(sample))[0] in (Phase.FINAL_DOUBLE, Phase.FINAL):
+            weights[row] = 1.0
+    last, previous = plan.feet[timing.final], plan.feet[timing.final - 1]
+    return weights, 0.5 * (last.position + previous.position)
 
 
 #: Factor on the whole objective handed to the solvers (the minimiser does not change).
@@ -192,6 +227,8 @@ class VelocityQp:
         self.jerk_hessian = hessian + base
         self.stop_weight = alpha + max(max(f, lat) for _, f, lat in windows)
         self.stop_centering = qp.stop_centering_weight
+        self.position_input = pred.state_from_input[rows, 0, :]
+        self.position_state = pred.state_from_state[rows, 0, :]
         self.stop_hessian = (self.stop_weight * self.velocity_input.T @ self.velocity_input
                              + self.stop_centering * self.zmp_input.T @ self.zmp_input + gamma * np.eye(n))
 
@@ -218,7 +255,9 @@ class VelocityQp:
             gradient[u] = (alpha * self.velocity_input.T @ velocity_free[:, axis]
                            + beta * self.zmp_input.T @ zmp_free[:, axis])
             gradient[p] = -beta * w.T @ zmp_free[:, axis]
-        if not cycle.stopping:
+        if cycle.stopping:
+            self._add_rest(hessian, gradient, cycle)
+        else:
             self._add_means(hessian, gradient, cycle)
         blocks, lower, upper = [], [], []
         # ZMP inside the polygons: n . (Z_s x + Z_u u) - w n . f <= offset.
@@ -261,6 +300,20 @@ class VelocityQp:
         gradient *= COST_SCALE
         return QpProblem(hessian, gradient, empty, np.zeros(0), np.vstack(blocks),
                          np.concatenate(lower), np.concatenate(upper))
+
+    def _add_rest(self, hessian: np.ndarray, gradient: np.ndarray, cycle: VelocityCycle) -> None:
+        """Add ``q/2 sum_i r_i ||c_i - c_rest||^2`` (``q = stop_position_weight``), both axes."""
+        weights = cycle.rest_weights
+        if weights is None or not weights.any():
+            return
+        n, q = self.pred.period_count, self.qp.stop_position_weight
+        rows = weights[:, None] * self.position_input  # (N, N)
+        block = q * self.position_input.T @ rows
+        free = self.position_state @ cycle.com_state - cycle.rest_position  # (N, 2)
+        for axis in (0, 1):
+            u = slice(axis * n, (axis + 1) * n)
+            hessian[u, u] += block
+            gradient[u] += q * rows.T @ free[:, axis]
 
     def _add_means(self, hessian: np.ndarray, gradient: np.ndarray, cycle: VelocityCycle) -> None:
         """Add the mean-velocity terms, along and across the heading of each window.

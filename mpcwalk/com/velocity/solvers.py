@@ -73,10 +73,12 @@ def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None =
                                       np.array(problem.u), np.array(problem.l), sense,
                                       primal_tol=1e-10)
     status = daqp_status(exitflag)
+    if exitflag != 1:  # no multipliers to check (DAQP leaves them undefined)
+        raise NoSolutionFound(status, cycle, problem, f"daqp exit flag {exitflag}")
     z = np.asarray(info["lam"], dtype=float)
     x = np.asarray(x, dtype=float)
     ok, primal, dual, reason = check_solution(problem, x, np.zeros(0), z, qp.residual_tolerance)
-    if exitflag != 1 or not ok:
+    if not ok:
         raise NoSolutionFound(status, cycle, problem, reason or f"daqp exit flag {exitflag}")
     return VelocitySolution(x, status, "daqp", 0.0, time.perf_counter() - start,
                             int(info["iterations"]), int(np.count_nonzero(z)), len(z), primal, dual)
@@ -167,6 +169,9 @@ def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameter
             cos, sin = math.cos(heading[i - 1]), math.sin(heading[i - 1])
             cost += forward / 2 * (cos * error[0] + sin * error[1]) ** 2
             cost += lateral / 2 * (-sin * error[0] + cos * error[1]) ** 2
+        if stopping and cycle.rest_weights is not None and cycle.rest_weights[i - 1]:
+            cost += qp.stop_position_weight / 2 * ca.sumsqr(
+                states[i][0, :] - ca.DM(cycle.rest_position).T)
         opti.subject_to(opti.bounded(-cycle.acceleration_limit, states[i][2, :].T,
                                      cycle.acceleration_limit))
     for row, step in enumerate(cycle.zmp_steps):

@@ -15,8 +15,13 @@ period (integrated exactly at every sample) and fixes a footstep whose swing beg
   at a sample is the command rotated by the heading predicted there.
 - **Stop.** A zero command while walking brings the feet side by side: the next footstep not
   yet lifted lands at ``(0, +-feet_spacing, 0)`` in the frame of the last support (the
-  seed's ``:lastsupport``); then the ZMP shifts to the middle and the CoM comes to rest. The
-  walk is over once that last swing has begun: a walker does not restart (start a new one).
+  seed's ``:lastsupport``); then the ZMP shifts to the middle and the CoM comes to rest at the
+  middle of the feet (the rest term of :class:`~mpcwalk.com.velocity.problem.VelocityCycle`).
+  When that landing cannot catch the CoM (the QP is infeasible: a stop just as the swing of a
+  lateral walk's leading foot begins), the cycle is planned again as a step with a zero
+  velocity reference whose footstep the QP chooses, and the stop lands the step after it
+  (``stop_deferred`` in the diagnostics). The walk is over once that last swing has begun: a
+  walker does not restart (start a new one).
 
 :meth:`VelocityWalker.trajectory` gives the usual :class:`~mpcwalk.trajectory.WalkTrajectory`
 (feet and support labels from :func:`~mpcwalk.steps.reference.zmp_reference` of the chosen
@@ -33,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import CommandError, ParameterError
+from ...errors import CommandError, NoSolutionFound, ParameterError
 from ...params import WalkingParameters, samples_in
 from ...steps.footsteps import Footstep, FootstepPlan, Side, standing_feet
 from ...steps.reference import ZmpReference, zmp_reference
@@ -114,6 +119,7 @@ class VelocityWalker:
         self._references: list[np.ndarray] = []  # instantaneous velocity reference of every sample
         self._headings: list[float] = []  # heading reference of every sample
         self._cycles: list[dict[str, Any]] = []
+        self._defer_stop = False  # this cycle plans a step in place instead of the stop
 
     # ----------------------------------------------------------------------------- commands
     @property
@@ -195,7 +201,8 @@ class VelocityWalker:
         k, fine, step = self.sample, self.m * self.n, self.double + self.single
         feet = [FootRef.known(s) for s in self.supports]
         final = self.final
-        stopping = self.start is not None and self.command.is_zero and final is None
+        stopping = (self.start is not None and self.command.is_zero and final is None
+                    and not self._defer_stop)
         if stopping:
             count, last = len(self.supports), self.supports[-1]
             if (count >= 2 and _side_by_side(last, self.supports[-2], self.params.feet_spacing)
@@ -298,7 +305,20 @@ class VelocityWalker:
             started = time.perf_counter()
             plan, cycle = self.describe()
             describe_time = time.perf_counter() - started
-            solution = self.solve(cycle)
+            deferred = False
+            try:
+                solution = self.solve(cycle)
+            except NoSolutionFound:
+                if not (cycle.stopping and self.start is not None and self.final is None):
+                    raise
+                # The side-by-side landing cannot catch the CoM: step once more (zero velocity
+                # reference, the footstep chosen by the QP) and stop on the following step.
+                deferred, self._defer_stop = True, True
+                try:
+                    plan, cycle = self.describe()
+                    solution = self.solve(cycle)
+                finally:
+                    self._defer_stop = False
             jerks, footsteps = self.builder.split(solution.x, cycle.footstep_count)
             self._apply(plan, jerks[0], footsteps)
             self._cycles.append({
@@ -306,7 +326,7 @@ class VelocityWalker:
                 "build_time": describe_time + solution.build_time, "solve_time": solution.solve_time,
                 "status": solution.status, "iterations": solution.iterations,
                 "active_rows": solution.active_rows, "rows": solution.row_count,
-                "footstep_variables": cycle.footstep_count,
+                "footstep_variables": cycle.footstep_count, "stop_deferred": deferred,
                 "command": (self.command.vx, self.command.vy, self.command.wz)})
 
     def _apply(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
