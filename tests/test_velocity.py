@@ -203,21 +203,46 @@ def test_command_changed_online():
     assert trajectory.diagnostics["commands"][-1] == pytest.approx([0.1, -0.05, -0.15])
 
 
-def test_one_cycle_proxsuite_daqp_and_casadi_agree():
-    walker = VelocityWalker()
-    walker.set_velocity(0.15, 0.05, 0.1)
-    walker.advance_to(4.5)
-    _, cycle = walker.describe()
-    assert cycle.footstep_count >= 1
-    problem = walker.builder.build(cycle)
-    daqp = solve_daqp(problem, walker.qp)
-    proxsuite = solve_proxsuite(problem, walker.qp)
-    casadi = solve_casadi(cycle, walker.pred, walker.qp, walker.windows)
-    n = walker.n
-    for other in (proxsuite, casadi):
-        assert np.abs(other.x[2 * n:] - daqp.x[2 * n:]).max() < 1e-6  # footsteps [m]
-        assert np.abs(other.x[: 2 * n] - daqp.x[: 2 * n]).max() < 1e-6 * max(1.0, np.abs(daqp.x).max())
-    assert daqp.active_rows > 0
+def agreement_cycles():
+    """Cycles of three walks: footstep variables (one or two), kinematic rows active, a stop."""
+    for command, times, stop in (((0.15, 0.05, 0.1), (1.7, 2.5, 3.0, 4.5), None),
+                                 ((0.28, 0.0, 0.0), (1.2,), None),
+                                 ((0.2, 0.0, 0.0), (6.2, 7.3), 6.0)):
+        walker = VelocityWalker()
+        walker.set_velocity(*command)
+        for time in times:
+            if stop is not None and time > stop and not walker.command.is_zero:
+                walker.advance_to(stop)
+                walker.set_velocity(0.0, 0.0, 0.0)
+            walker.advance_to(time)
+            yield walker, walker.describe()[1]
+
+
+def test_cycles_proxsuite_daqp_and_casadi_agree_to_1e6():
+    """The default back end, proxsuite and casadi's independent formulation, on the unscaled cost.
+
+    Agreement is judged in physical units (footsteps [m], jerks [m/s^3] relative to the
+    largest), on cycles with active kinematic-region rows and with one and two footstep
+    variables, walking and stopping. Activity is recomputed here from the rows.
+    """
+    counts, kinematic_active, stopping = set(), 0, 0
+    for walker, cycle in agreement_cycles():
+        problem = walker.builder.build(cycle)
+        daqp = solve_daqp(problem, walker.qp)
+        proxsuite = solve_proxsuite(problem, walker.qp)
+        casadi = solve_casadi(cycle, walker.pred, walker.qp, walker.windows)
+        n = walker.n
+        for other in (proxsuite, casadi):
+            assert np.abs(other.x[2 * n:] - daqp.x[2 * n:]).max(initial=0.0) < 1e-6  # footsteps [m]
+            assert np.abs(other.x[: 2 * n] - daqp.x[: 2 * n]).max() < 1e-6 * max(1.0, np.abs(daqp.x).max())
+        rows = len(cycle.kinematic_offsets)
+        slack = problem.u - problem.C @ daqp.x
+        assert slack.min() > -1e-7
+        kinematic_active += rows > 0 and bool(np.any(slack[-rows:] < 1e-9))
+        counts.add(cycle.footstep_count)
+        stopping += cycle.stopping
+        assert cycle.stopping or daqp.active_rows > 0
+    assert {1, 2} <= counts and kinematic_active >= 3 and stopping == 2
 
 
 def test_command_beyond_region_error_or_clamp():

@@ -185,10 +185,6 @@ def rest_samples(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np
     return weights, 0.5 * (last.position + previous.position)
 
 
-#: Factor on the whole objective handed to the solvers (the minimiser does not change).
-COST_SCALE = 1e3
-
-
 class VelocityQp:
     """Builds the condensed QP of a cycle from the prediction and the weights.
 
@@ -294,10 +290,6 @@ class VelocityQp:
         upper.append(cycle.kinematic_offsets)
         lower.append(np.full(count, -np.inf))
         empty = np.zeros((0, size))
-        # Scaled so that the solvers' absolute tolerances (about 1e-10) also pin the footsteps,
-        # whose curvature is only beta (1e-6): same minimiser.
-        hessian *= COST_SCALE
-        gradient *= COST_SCALE
         return QpProblem(hessian, gradient, empty, np.zeros(0), np.vstack(blocks),
                          np.concatenate(lower), np.concatenate(upper))
 
