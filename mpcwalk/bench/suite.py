@@ -47,6 +47,7 @@ from .timing import (
     unavailable,
     walk_cycle_times,
 )
+from .velocity import velocity_cases
 from .walks import FULL, QUICK, ROBOT, BenchSettings, default_walk
 
 #: The default back end (:class:`~mpcwalk.com.qp.params.QpParameters`), timed on every walk.
@@ -160,48 +161,8 @@ def constrained_cases(settings: BenchSettings, progress: Progress) -> list[dict[
                          preview_cycle_median_s=float(np.median(preview)))
         case["over_preview_cycle_median"] = case["median_s"] / case["preview_cycle_median_s"]
         cases.append(case)
-    cases.append(velocity_case(settings, progress))
+    cases += velocity_cases(settings, progress)
     return cases
-
-
-#: Command and duration of the velocity-driven walk's case [m/s, m/s, rad/s], [s].
-VELOCITY_COMMAND, VELOCITY_DURATION = (0.25, 0.0, 0.0), 6.0
-
-
-def velocity_case(settings: BenchSettings, progress: Progress) -> dict[str, Any]:
-    """The velocity-driven QP at a constant command, cycle by cycle.
-
-    :class:`~mpcwalk.com.velocity.VelocityWalker` (issue 12): footsteps as variables, its own
-    back end.
-    """
-    name = "velocity qp cycle (velocity walk)"
-    try:
-        from ..com.velocity import VelocityWalker
-    except ImportError as error:
-        return unavailable(name, error)
-    progress(f"{name}: {VELOCITY_COMMAND} for {VELOCITY_DURATION:g} s")
-    passes, diagnostics = [], {}
-    try:
-        for _ in range(max(1, settings.passes // 2)):
-            walker, times = VelocityWalker(), []
-            walker.set_velocity(*VELOCITY_COMMAND)
-            target = VELOCITY_DURATION / walker.params.sampling_period
-            with no_gc():
-                while walker.sample < target - 1e-9:
-                    start = time.perf_counter()
-                    walker.advance()
-                    times.append(time.perf_counter() - start)
-            passes.append(np.array(times))
-        diagnostics = walker.trajectory().diagnostics
-        period = walker.params.sampling_period * walker.m
-    except Exception as error:  # noqa: BLE001 - reported in the case
-        return unavailable(name, error)
-    active = np.asarray(diagnostics.get("active_rows", []), dtype=float)
-    iterations = np.asarray(diagnostics.get("iterations", [0]), dtype=float)
-    return summarize(name, passes, walker.params.sampling_period, period,
-                     note=f"VelocityWalker, command {VELOCITY_COMMAND}, its own back end",
-                     constrained_fraction=float(np.mean(active > 0)) if active.size else None,
-                     iterations_median=float(np.median(iterations)) if iterations.size else None)
 
 
 def wholebody_cases(trajectory, params: WalkingParameters, passes: int, progress: Progress):

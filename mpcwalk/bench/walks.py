@@ -137,7 +137,7 @@ def constrained_walks() -> list[ConstrainedWalk]:
     """The walks of the constrained benchmark cases of :class:`~mpcwalk.com.mpc.QpWalkingMpc`.
 
     The velocity-driven walk (issue 12) is another controller: ``mpcwalk bench`` times it in its
-    own case (:func:`mpcwalk.bench.suite.velocity_case`).
+    own cases (:func:`mpcwalk.bench.velocity.velocity_cases`).
     """
     return [pushed_walk(), seed_timing_walk()]
 

@@ -52,6 +52,7 @@ from .diagnostics import cycle_diagnostics
 from .horizon import FootRef, HorizonPlan, Timing
 from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
 from .problem import VelocityCycle, VelocityQp, describe_cycle
+from .reference import HeadingReference, WalkHistory, instant_reference, window_terms
 from .solvers import VelocitySolution, solve_casadi, solve_daqp, solve_proxsuite
 
 
@@ -115,9 +116,7 @@ class VelocityWalker:
         self._states: list[np.ndarray] = []
         self._jerks: list[np.ndarray] = []
         self._centres: list[np.ndarray] = []
-        self._positions: list[np.ndarray] = []  # CoM position of every sample walked
-        self._references: list[np.ndarray] = []  # instantaneous velocity reference of every sample
-        self._headings: list[float] = []  # heading reference of every sample
+        self.history = WalkHistory()  # CoM position, velocity and heading reference per sample
         self._cycles: list[dict[str, Any]] = []
         self._defer_stop = False  # this cycle plans a step in place instead of the stop
 
@@ -189,11 +188,14 @@ class VelocityWalker:
         elif self.start is not None and k < self.start and command.is_zero:
             self.start, self.supports = None, []
 
+    def _heading_reference(self) -> HeadingReference:
+        moving = not (self.start is None or self.stopped or self.command.is_zero)
+        origin = max(self.sample, self.start or 0)
+        return HeadingReference(self.heading, self.command.wz if moving else 0.0, origin,
+                                self.params.sampling_period)
+
     def _heading_at(self, sample: int) -> float:
-        if self.start is None or self.stopped or self.command.is_zero:
-            return self.heading
-        elapsed = max(0, sample - max(self.sample, self.start))
-        return self.heading + self.command.wz * elapsed * self.params.sampling_period
+        return float(self._heading_reference().at(sample))
 
     def horizon(self) -> tuple[HorizonPlan, np.ndarray]:
         """The supports of the current cycle's horizon and the ``(N, 2)`` velocity reference [m/s]."""
@@ -229,50 +231,16 @@ class VelocityWalker:
         return plan, self._instant_reference(np.arange(k, k + (self.n + 1) * self.m), walking)
 
     def _instant_reference(self, samples: np.ndarray, walking: bool) -> np.ndarray:
-        """``(len(samples), 2)`` velocity reference [m/s] at future samples, history at past ones."""
-        samples = np.asarray(samples)
-        reference = np.zeros((len(samples), 2))
-        past = (samples >= 0) & (samples < self.sample)
-        if past.any():
-            reference[past] = np.asarray(self._references)[samples[past]]
-        if walking:
-            future = samples >= max(self.sample, self.start)
-            elapsed = samples[future] - max(self.sample, self.start)
-            heading = self.heading + self.command.wz * elapsed * self.params.sampling_period
-            cos, sin = np.cos(heading), np.sin(heading)
-            vx, vy = self.command.vx, self.command.vy
-            reference[future] = np.column_stack([cos * vx - sin * vy, sin * vx + cos * vy])
-        return reference
-
-    def _windows(self, walking: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(W, N, 2)`` mean velocity references, known window-start positions, ``(W, N)`` headings."""
-        k, m = self.sample, self.m
-        ends = k + m * np.arange(1, self.n + 1)
-        means, known, headings = [], [], []
-        for window, _, _ in self.windows:
-            middles = ends - window // 2
-            headings.append([self._headings[c] if 0 <= c < k else
-                             (self._headings[0] if c < 0 and self._headings else self._heading_at(int(c)))
-                             for c in middles])
-            inside = np.arange(m, window + 1, m)
-            samples = (ends[:, None] - window + inside[None, :]).ravel()
-            means.append(self._instant_reference(samples, walking)
-                         .reshape(self.n, len(inside), 2).mean(axis=1))
-            positions = np.full((self.n, 2), np.nan)
-            for row, start in enumerate(ends - window):
-                if start == k:
-                    positions[row] = self.com_state[0]
-                elif start < k:
-                    positions[row] = (self._positions[max(start, 0)] if self._positions
-                                      else self.com_state[0])
-            known.append(positions)
-        return np.array(means), np.array(known), np.array(headings)
+        return instant_reference(samples, self.sample, self._heading_reference(), self.command,
+                                 self.history, walking)
 
     def describe(self) -> tuple[HorizonPlan, VelocityCycle]:
         """The horizon and the data of the current cycle's QP (nothing is advanced)."""
         plan, reference = self.horizon()
         walking = self._walking(plan)
-        mean, positions, headings = self._windows(walking)
+        mean, positions, headings = window_terms(self.windows, self.sample, self.m, self.n,
+                                                 self.com_state[0], self._heading_reference(),
+                                                 self.command, self.history, walking)
         self._current_reference = reference[: self.m]
         cycle = describe_cycle(plan, self.sample, self.com_state, reference[self.m:: self.m],
                                self.sampler, self.region, self.qp, mean, positions,
@@ -335,9 +303,8 @@ class VelocityWalker:
                 + pred.state_from_input[:m, :, 0, None] * jerk)
         states = np.concatenate([self.com_state[None], fine[:-1]])
         self._states.append(states)
-        self._positions.extend(states[:, 0, :])
-        self._references.extend(self._current_reference)
-        self._headings.extend(self._heading_at(sample) for sample in range(k, k + m))
+        self.history.extend(states[:, 0, :], self._current_reference,
+                            self._heading_reference().at(np.arange(k, k + m)))
         self._jerks.append(np.repeat(jerk[None], m, axis=0))
         for sample in range(k, k + m):
             constant, weights = plan.centre(sample)

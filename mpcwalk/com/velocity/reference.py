@@ -1,0 +1,115 @@
+"""The velocity references of a cycle: instantaneous and mean over windows, and the headings.
+
+The heading reference integrates the yaw-rate command from ``origin = max(now, start)`` (the
+current sample, or the first ZMP shift if it is still ahead): ``theta(k) = theta_now + w_z T
+max(0, k - origin)``; standing, stopping or at a zero command it stays ``theta_now``. The
+velocity reference at a future sample is the command rotated by the heading there; at a past
+sample it is what was used then (:class:`WalkHistory`). A mean-velocity window of ``w``
+samples ending at MPC sample ``e`` has the mean of the references at its MPC samples inside
+``(e - w, e]``, the heading of its middle ``e - w / 2``, and, when it starts now or in the
+past, the CoM position at its start.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import VelocityCommand
+
+
+class WalkHistory:
+    """The samples walked: CoM position, velocity reference and heading reference of each.
+
+    Stored in numpy arrays grown by doubling (amortised constant time per sample).
+    """
+
+    def __init__(self, capacity: int = 1024):
+        self.count = 0
+        self.positions = np.zeros((capacity, 2))
+        self.references = np.zeros((capacity, 2))
+        self.headings = np.zeros(capacity)
+
+    def extend(self, positions: np.ndarray, references: np.ndarray, headings: np.ndarray) -> None:
+        """Append ``(m, 2)`` positions [m], ``(m, 2)`` references [m/s], ``(m,)`` headings [rad]."""
+        count, added = self.count, len(positions)
+        if count + added > len(self.headings):
+            size = 2 * (count + added)
+            for name in ("positions", "references", "headings"):
+                old = getattr(self, name)
+                new = np.zeros((size, *old.shape[1:]))
+                new[:count] = old[:count]
+                setattr(self, name, new)
+        self.positions[count: count + added] = positions
+        self.references[count: count + added] = references
+        self.headings[count: count + added] = headings
+        self.count = count + added
+
+
+@dataclass(frozen=True)
+class HeadingReference:
+    """``theta(k)`` of the module docstring.
+
+    Attributes:
+        heading: Heading now [rad].
+        rate: Yaw rate [rad/s] (0 when not walking).
+        origin: Sample from which it turns.
+        period: Sampling period [s].
+    """
+
+    heading: float
+    rate: float
+    origin: int
+    period: float
+
+    def at(self, samples: np.ndarray) -> np.ndarray:
+        """Headings [rad] at absolute ``samples``."""
+        elapsed = np.maximum(np.asarray(samples) - self.origin, 0)
+        return self.heading + self.rate * self.period * elapsed
+
+
+def instant_reference(samples: np.ndarray, now: int, heading: HeadingReference,
+                      command: VelocityCommand, history: WalkHistory, walking: bool) -> np.ndarray:
+    """``(len(samples), 2)`` velocity reference [m/s] at absolute samples, world frame."""
+    samples = np.asarray(samples)
+    reference = np.zeros((len(samples), 2))
+    past = (samples >= 0) & (samples < now)
+    if past.any():
+        reference[past] = history.references[samples[past]]
+    if walking:
+        future = samples >= heading.origin
+        angle = heading.at(samples[future])
+        cos, sin = np.cos(angle), np.sin(angle)
+        reference[future, 0] = cos * command.vx - sin * command.vy
+        reference[future, 1] = sin * command.vx + cos * command.vy
+    return reference
+
+
+def window_terms(windows: list[tuple[int, float, float]], now: int, m: int, n: int,
+                 com_position: np.ndarray, heading: HeadingReference, command: VelocityCommand,
+                 history: WalkHistory, walking: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(W, N, 2)`` mean references [m/s], ``(W, N, 2)`` known window starts [m] (NaN in the
+    horizon), ``(W, N)`` headings [rad] of the windows ending at the cycle's MPC samples."""
+    ends = now + m * np.arange(1, n + 1)
+    means, known, headings = [], [], []
+    for window, _, _ in windows:
+        middles = ends - window // 2
+        angle = heading.at(middles)
+        past = (middles >= 0) & (middles < now)
+        angle[past] = history.headings[middles[past]]
+        if history.count:
+            angle[middles < 0] = history.headings[0]
+        headings.append(angle)
+        inside = np.arange(m, window + 1, m)
+        samples = (ends[:, None] - window + inside[None, :]).ravel()
+        means.append(instant_reference(samples, now, heading, command, history, walking)
+                     .reshape(n, len(inside), 2).mean(axis=1))
+        starts = ends - window
+        positions = np.full((n, 2), np.nan)
+        positions[starts == now] = com_position
+        before = starts < now
+        positions[before] = (history.positions[np.maximum(starts[before], 0)] if history.count
+                             else com_position)
+        known.append(positions)
+    return np.array(means), np.array(known), np.array(headings)
