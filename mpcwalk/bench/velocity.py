@@ -77,8 +77,11 @@ def placo_on_walk(walker, robot: str = ROBOT, dt: float = 0.02):
 
 
 def interleaved(peer, horizon: float) -> dict[str, Any]:
-    """A fresh walk of the same command, each velocity cycle followed by a placo replan from
-    the same time over ``horizon`` [s] (same cache and load for both)."""
+    """Velocity cycles and placo replans alternated, cycle by cycle (same cache and load).
+
+    A fresh walk of the same command; after each of its cycles, one placo replan from the same
+    time over ``horizon`` [s].
+    """
     walker, stop, end = _walker()
     trajectory = peer.generator.plan(peer.supports_from(0.0, horizon), peer.initial_com, 0.0)
     qp_times, placo_times = [], []

@@ -89,8 +89,12 @@ def instant_reference(samples: np.ndarray, now: int, heading: HeadingReference,
 def window_terms(windows: list[tuple[int, float, float]], now: int, m: int, n: int,
                  com_position: np.ndarray, heading: HeadingReference, command: VelocityCommand,
                  history: WalkHistory, walking: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(W, N, 2)`` mean references [m/s], ``(W, N, 2)`` known window starts [m] (NaN in the
-    horizon), ``(W, N)`` headings [rad] of the windows ending at the cycle's MPC samples."""
+    """The mean-velocity terms of the windows ending at the cycle's MPC samples.
+
+    Returns:
+        ``(W, N, 2)`` mean references [m/s], ``(W, N, 2)`` known window starts [m] (NaN in
+        the horizon), ``(W, N)`` headings [rad].
+    """
     ends = now + m * np.arange(1, n + 1)
     means, known, headings = [], [], []
     for window, _, _ in windows:

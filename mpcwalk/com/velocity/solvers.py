@@ -34,7 +34,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-
 from scipy.linalg import solve_triangular
 
 from ...errors import NoSolutionFound
