@@ -47,6 +47,10 @@ class Phase(enum.Enum):
     FINAL = "final"
 
 
+#: The kinds by the integer codes of :meth:`Timing.phases`.
+KINDS = (Phase.INITIAL, Phase.DOUBLE, Phase.SINGLE, Phase.FINAL_DOUBLE, Phase.FINAL)
+
+
 @dataclass(frozen=True)
 class FootRef:
     """A support foot of the horizon: known, or a QP variable with a yaw fixed beforehand.
@@ -97,6 +101,28 @@ class Timing:
         if within < self.double:
             return Phase.DOUBLE, index, (within + 1) / self.double
         return Phase.SINGLE, index, 1.0
+
+    def phases(self, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`phase` of many samples: kind codes (:data:`KINDS`), step indices, progress."""
+        samples = np.asarray(samples)
+        count = len(samples)
+        if self.start is None:
+            return np.zeros(count, dtype=int), np.full(count, -1), np.ones(count)
+        offset = samples - self.start
+        started = offset >= 0
+        index, within = np.divmod(offset, self.step)
+        double = started & (within < self.double)
+        kind = np.where(double, 1, np.where(started, 2, 0))
+        progress = np.where(double, (within + 1) / self.double, 1.0)
+        index = np.where(started, index, -1)
+        if self.final is not None:
+            final = started & (index >= self.final)
+            rest = samples[final] - (self.start + self.final * self.step)
+            closing = rest < self.double
+            kind[final] = np.where(closing, 3, 4)
+            index[final] = self.final
+            progress[final] = np.where(closing, (rest + 1) / self.double, 1.0)
+        return kind, index, progress
 
     def double_start(self, index: int) -> int:
         """First sample of ``DS_index``."""
@@ -154,6 +180,18 @@ class SupportRows:
     offsets: np.ndarray
     weights: np.ndarray
 
+    @property
+    def spread(self) -> np.ndarray:
+        """``(E,)`` ``|n_x| + |n_y|`` of every edge (the factor of the key-sample shrink)."""
+        return np.abs(self.normals).sum(axis=1)
+
+
+def _key(foot: FootRef) -> tuple:
+    """What a foot's polygon rows depend on."""
+    if foot.slot is None:
+        return foot.side, foot.yaw, float(foot.position[0]), float(foot.position[1])
+    return foot.side, foot.yaw, None, foot.slot
+
 
 class HorizonPlan:
     """The supports of one cycle's horizon and their polygons and centres at any sample.
@@ -163,14 +201,19 @@ class HorizonPlan:
         timing: Phase timing.
         standing: ``(left, right)`` standing feet of the initial phase.
         params: Walking parameters (sole size).
+        cache: Polygon rows by what they depend on (kind, blend progress, the feet, the number
+            of footstep variables), shared from cycle to cycle by the walker; a fresh one if
+            None. It is emptied beyond 4096 entries.
     """
 
     def __init__(self, feet: list[FootRef], timing: Timing, standing: tuple[Footstep, Footstep],
-                 params: WalkingParameters):
+                 params: WalkingParameters, cache: dict | None = None):
         self.feet, self.timing, self.params = feet, timing, params
         self.slot_count = sum(foot.slot is not None for foot in feet)
         self.standing = tuple(FootRef.known(step) for step in standing)
-        self._cache: dict[tuple, SupportRows] = {}
+        self._cache: dict[tuple, SupportRows] = {} if cache is None else cache
+        if len(self._cache) > 4096:
+            self._cache.clear()
 
     def _pair(self, index: int) -> tuple[FootRef, FootRef]:
         """``(previous, this)`` support of step ``index``, with the horizon's tail held."""
@@ -191,45 +234,85 @@ class HorizonPlan:
                 weights[foot.slot] += weight
         return constant, weights
 
-    def centre(self, sample: int) -> tuple[np.ndarray, np.ndarray]:
-        """ZMP centring reference at ``sample``: constant ``(2,)`` and footstep weights ``(F,)``."""
-        kind, index, progress = self.timing.phase(sample)
-        sigma = float(quintic(np.array(progress)))
+    def _endpoints(self, kind: Phase, index: int) -> tuple[tuple, tuple]:
+        """Centres at ``sigma = 0`` and ``sigma = 1`` of a phase: the centre is linear in sigma."""
+        standing = ((self.standing[0], 0.5), (self.standing[1], 0.5))
         if kind is Phase.INITIAL:
-            return self._weights((self.standing[0], 0.5), (self.standing[1], 0.5))
+            return standing, standing
         if kind is Phase.SINGLE:
-            return self._weights((self._pair(index)[1], 1.0))
+            after = ((self._pair(index)[1], 1.0),)
+            return after, after
         if kind is Phase.DOUBLE:
             before, after = self._pair(index)
-            if index == 0:
-                return self._weights((self.standing[0], 0.5 * (1 - sigma)),
-                                     (self.standing[1], 0.5 * (1 - sigma)), (after, sigma))
-            return self._weights((before, 1 - sigma), (after, sigma))
+            return (standing if index == 0 else ((before, 1.0),)), ((after, 1.0),)
         last, previous = self.feet[index], self.feet[index - 1]
-        if kind is Phase.FINAL_DOUBLE:
-            return self._weights((previous, 1 - sigma / 2), (last, sigma / 2))
-        return self._weights((previous, 0.5), (last, 0.5))
+        middle = ((previous, 0.5), (last, 0.5))
+        return (((previous, 1.0),) if kind is Phase.FINAL_DOUBLE else middle), middle
+
+    def centres(self, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """ZMP centring references at ``samples``: constants ``(S, 2)``, footstep weights ``(S, F)``.
+
+        In double support the reference moves from the previous support to the next with the
+        reference's quintic ``sigma`` of the progress (to the middle in the final one).
+        """
+        kinds, indices, progress = self.timing.phases(samples)
+        sigma = quintic(progress)
+        constant, weights = np.zeros((len(kinds), 2)), np.zeros((len(kinds), self.slot_count))
+        codes = kinds * (1 << 32) + indices + 1
+        for code in np.unique(codes):
+            rows = codes == code
+            first = int(np.flatnonzero(rows)[0])
+            start, end = self._endpoints(KINDS[kinds[first]], int(indices[first]))
+            c0, w0 = self._weights(*start)
+            c1, w1 = self._weights(*end)
+            s = sigma[rows, None]
+            constant[rows] = c0 + s * (c1 - c0)
+            weights[rows] = w0 + s * (w1 - w0)
+        return constant, weights
+
+    def centre(self, sample: int) -> tuple[np.ndarray, np.ndarray]:
+        """ZMP centring reference at ``sample``: constant ``(2,)`` and footstep weights ``(F,)``."""
+        constant, weights = self.centres(np.array([sample]))
+        return constant[0], weights[0]
+
+    def polygons(self, samples: np.ndarray) -> tuple[list[SupportRows], np.ndarray]:
+        """The distinct support polygons at ``samples`` and, per sample, which one (not shrunk)."""
+        kinds, indices, progress = self.timing.phases(samples)
+        blend = np.where(kinds == 1, np.round(progress * self.timing.double), 0).astype(np.int64)
+        codes = (kinds * (1 << 20) + indices + 1) * (1 << 20) + blend
+        unique, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
+        polygons = [self._polygon(KINDS[kinds[i]], int(indices[i]), float(progress[i])) for i in first]
+        return polygons, inverse
 
     def polygon(self, sample: int) -> SupportRows:
         """Support polygon rows at ``sample`` (not shrunk)."""
-        kind, index, progress = self.timing.phase(sample)
-        key = (kind, index, progress if kind is Phase.DOUBLE else 0.0)
-        rows = self._cache.get(key)
-        if rows is None:
-            rows = self._cache[key] = self._polygon(kind, index, progress)
-        return rows
+        polygons, _ = self.polygons(np.array([sample]))
+        return polygons[0]
 
     def _polygon(self, kind: Phase, index: int, progress: float) -> SupportRows:
         if kind is Phase.INITIAL or (kind is Phase.DOUBLE and index == 0):
-            return self._hull(*self.standing)
-        if kind in (Phase.FINAL_DOUBLE, Phase.FINAL):
-            return self._hull(self.feet[index - 1], self.feet[index])
-        before, after = self._pair(index)
-        if kind is Phase.SINGLE or before is after:
-            return self._sole(after if kind is Phase.SINGLE else before)
-        if before.slot is None and after.slot is None:
-            return self._hull(before, after)
-        return self._blend(before, after, progress)
+            feet, shape = self.standing, "hull"
+        elif kind in (Phase.FINAL_DOUBLE, Phase.FINAL):
+            feet, shape = (self.feet[index - 1], self.feet[index]), "hull"
+        else:
+            before, after = self._pair(index)
+            if kind is Phase.SINGLE or before is after:
+                feet, shape = ((after if kind is Phase.SINGLE else before),), "sole"
+            elif before.slot is None and after.slot is None:
+                feet, shape = (before, after), "hull"
+            else:
+                feet, shape = (before, after), "blend"
+        key = (shape, progress if shape == "blend" else 0.0, self.slot_count, *map(_key, feet))
+        rows = self._cache.get(key)
+        if rows is None:
+            if shape == "hull":
+                rows = self._hull(*feet)
+            elif shape == "sole":
+                rows = self._sole(feet[0])
+            else:
+                rows = self._blend(*feet, progress)
+            self._cache[key] = rows
+        return rows
 
     def _hull(self, first: FootRef, second: FootRef) -> SupportRows:
         corners = [Footstep(*foot.position, foot.yaw, foot.side).sole(self.params.foot_length,

@@ -119,15 +119,21 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
     starts = plan.timing.phase_starts(sample, sample + fine)
     steps, coefficients = sampler.steps_and_coefficients(sample, starts)
     limit = max(qp.max_com_acceleration, float(np.abs(com_state[2]).max()))
-    normals, offsets, weights, rows = [], [], [], []
-    for step, coefficient in zip(steps, coefficients):
-        support = plan.polygon(sample + int(step))
-        shrink = coefficient * limit * np.abs(support.normals).sum(axis=1) + qp.zmp_margin
-        normals.append(support.normals)
-        offsets.append(support.offsets - shrink)
-        weights.append(np.repeat(support.weights[None], len(support.offsets), axis=0))
-        rows.append(np.full(len(support.offsets), step))
-    centres = [plan.centre(sample + m * i) for i in range(1, n + 1)]
+    # Every key sample's polygon, gathered from the distinct ones by row index.
+    polygons, which = plan.polygons(sample + np.asarray(steps))
+    sizes = np.array([len(p.offsets) for p in polygons])
+    firsts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    per_sample = sizes[which]
+    rows = (np.repeat(firsts[which] - np.cumsum(per_sample) + per_sample, per_sample)
+            + np.arange(per_sample.sum()))
+    all_normals = np.concatenate([p.normals for p in polygons])
+    zmp_normals = all_normals[rows]
+    shrink = np.repeat(coefficients, per_sample) * limit * np.abs(zmp_normals).sum(axis=1)
+    zmp_offsets = np.concatenate([p.offsets for p in polygons])[rows] - shrink - qp.zmp_margin
+    zmp_weights = np.concatenate([np.broadcast_to(p.weights, (len(p.offsets), plan.slot_count))
+                                  for p in polygons])[rows]
+    zmp_steps = np.repeat(np.asarray(steps, dtype=int), per_sample)
+    centre_constant, centre_weights = plan.centres(sample + m * np.arange(1, n + 1))
     kinematic = [[], [], [], []]
     for index, foot in enumerate(plan.feet):
         if foot.slot is None:
@@ -149,12 +155,10 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
     def stack(items, shape):
         return np.concatenate(items) if items else np.zeros(shape)
 
-    row_count = sum(len(r) for r in rows)
     return VelocityCycle(
         sample, np.array(com_state, dtype=float), np.asarray(velocity_reference, dtype=float),
-        np.array([c for c, _ in centres]), np.array([w for _, w in centres]).reshape(n, count),
-        stack(rows, (0,)).astype(int), stack(normals, (0, 2)), stack(offsets, (0,)),
-        stack(weights, (0, count)).reshape(row_count, count), stack(kinematic[0], (0, 2)),
+        centre_constant, centre_weights, zmp_steps, zmp_normals, zmp_offsets, zmp_weights,
+        stack(kinematic[0], (0, 2)),
         stack(kinematic[1], (0,)), stack(kinematic[2], (0,)).astype(int),
         stack(kinematic[3], (0,)).astype(int), limit, count,
         np.zeros((0, n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
