@@ -6,6 +6,7 @@
 - :mod:`~mpcwalk.com.velocity.horizon`: phases, polygons and centres over a cycle's horizon;
 - :mod:`~mpcwalk.com.velocity.reference`: velocity and heading references, the walk's history;
 - :mod:`~mpcwalk.com.velocity.problem`: the cycle's data and its condensed QP;
+- :mod:`~mpcwalk.com.velocity.whitening`: the QP in whitened variables, for every back end;
 - :mod:`~mpcwalk.com.velocity.solvers`: daqp, proxsuite and an independent casadi formulation;
 - :mod:`~mpcwalk.com.velocity.walker`: :class:`VelocityWalker`, cycle by cycle;
 - :mod:`~mpcwalk.com.velocity.run`: :func:`walk_velocity` over a schedule.

@@ -104,8 +104,18 @@ class KinematicRegion:
         return vertices[::-1] * [1.0, -1.0]  # mirrored, order reversed to stay counter-clockwise
 
     def halfplanes(self, side: Side) -> tuple[np.ndarray, np.ndarray]:
-        """``(normals, offsets)`` of the region of a foot of ``side``, ``normals @ d <= offsets``."""
-        return halfplanes(self.vertices(side))
+        """``(normals, offsets)`` of the region of a foot of ``side``, ``normals @ d <= offsets``.
+
+        Computed once per side (read-only arrays).
+        """
+        cached = self.__dict__.get("_halfplanes", {})
+        if side not in cached:
+            normals, offsets = halfplanes(self.vertices(side))
+            normals.setflags(write=False)
+            offsets.setflags(write=False)
+            cached[side] = normals, offsets
+            object.__setattr__(self, "_halfplanes", cached)
+        return cached[side]
 
     def forward_range(self) -> tuple[float, float]:
         """Smallest and largest ``dx`` [m] of a step."""

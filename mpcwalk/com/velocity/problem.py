@@ -236,66 +236,64 @@ class VelocityQp:
         """``min 1/2 z^T H z + g^T z`` s.t. ``l <= C z <= u`` for ``z = (u_x, u_y, f_x, f_y)``."""
         n, f = self.pred.period_count, cycle.footstep_count
         beta, alpha = self.qp.zmp_centering_weight, self.qp.velocity_weight
-        size = 2 * n + 2 * f
+        size, two = 2 * n + 2 * f, 2 * n
         w = cycle.centre_weights
         hessian = np.zeros((size, size))
         gradient = np.zeros(size)
-        zmp_free = self.zmp_state @ cycle.com_state - cycle.centre_constant  # (N, 2)
-        velocity_free = self.velocity_state @ cycle.com_state - cycle.velocity_reference
+        state = cycle.com_state
+        zmp_free = self.zmp_state @ state - cycle.centre_constant  # (N, 2)
         jerk_hessian = self.jerk_hessian
         if cycle.stopping:
             alpha, jerk_hessian, beta = self.stop_weight, self.stop_hessian, self.stop_centering
-        for axis in (0, 1):
-            u = slice(axis * n, (axis + 1) * n)
-            p = slice(2 * n + axis * f, 2 * n + (axis + 1) * f)
-            hessian[u, u] = jerk_hessian
-            hessian[u, p] = -beta * self.zmp_input.T @ w
-            hessian[p, u] = hessian[u, p].T
-            hessian[p, p] = beta * w.T @ w
-            gradient[u] = (alpha * self.velocity_input.T @ velocity_free[:, axis]
-                           + beta * self.zmp_input.T @ zmp_free[:, axis])
-            gradient[p] = -beta * w.T @ zmp_free[:, axis]
+        hessian[:n, :n] = hessian[n:two, n:two] = jerk_hessian
+        jerk_gradient = beta * self.zmp_input.T @ zmp_free  # (N, 2)
+        if alpha:
+            jerk_gradient += alpha * self.velocity_input.T @ (self.velocity_state @ state
+                                                              - cycle.velocity_reference)
+        gradient[:two] = jerk_gradient.T.reshape(-1)
+        if f:
+            coupling = -beta * self.zmp_input.T @ w  # (N, F)
+            hessian[:n, two: two + f] = hessian[n:two, two + f:] = coupling
+            hessian[two: two + f, :n] = hessian[two + f:, n:two] = coupling.T
+            hessian[two: two + f, two: two + f] = hessian[two + f:, two + f:] = beta * w.T @ w
+            gradient[two:] = (-beta * w.T @ zmp_free).T.reshape(-1)
         if cycle.stopping:
             self._add_rest(hessian, gradient, cycle)
         else:
             self._add_means(hessian, gradient, cycle)
-        blocks, lower, upper = [], [], []
         # ZMP inside the polygons: n . (Z_s x + Z_u u) - w n . f <= offset.
         steps = cycle.zmp_steps - 1
-        zmp_input = self.pred.zmp_from_input[steps]  # (R, N)
-        free = np.einsum("rb,bd->rd", self.pred.zmp_from_state[steps], cycle.com_state)
         normals = cycle.zmp_normals
-        zmp_rows = np.zeros((len(steps), size))
-        zmp_rows[:, :n] = normals[:, :1] * zmp_input
-        zmp_rows[:, n: 2 * n] = normals[:, 1:] * zmp_input
-        zmp_rows[:, 2 * n: 2 * n + f] = -normals[:, :1] * cycle.zmp_weights
-        zmp_rows[:, 2 * n + f:] = -normals[:, 1:] * cycle.zmp_weights
-        blocks.append(zmp_rows)
-        upper.append(cycle.zmp_offsets - np.einsum("rd,rd->r", normals, free))
-        lower.append(np.full(len(steps), -np.inf))
+        zmp_count, kinematic_count = len(steps), len(cycle.kinematic_offsets)
+        rows = np.zeros((zmp_count + two + kinematic_count, size))
+        upper = np.empty(len(rows))
+        lower = np.full(len(rows), -np.inf)
+        zmp_input = self.pred.zmp_from_input[steps]  # (R, N)
+        nx, ny = normals[:, :1], normals[:, 1:]
+        np.multiply(nx, zmp_input, out=rows[:zmp_count, :n])
+        np.multiply(ny, zmp_input, out=rows[:zmp_count, n:two])
+        if f:
+            np.multiply(-nx, cycle.zmp_weights, out=rows[:zmp_count, two: two + f])
+            np.multiply(-ny, cycle.zmp_weights, out=rows[:zmp_count, two + f:])
+        free = self.pred.zmp_from_state[steps] @ state  # (R, 2)
+        upper[:zmp_count] = cycle.zmp_offsets - (normals * free).sum(axis=1)
         # |c''| <= a_max at the MPC samples, both axes.
-        acceleration = np.zeros((2 * n, size))
-        acceleration[:n, :n] = acceleration[n:, n: 2 * n] = self.acceleration_input
-        free = (self.acceleration_state @ cycle.com_state).T.reshape(-1)
-        blocks.append(acceleration)
-        upper.append(cycle.acceleration_limit - free)
-        lower.append(-cycle.acceleration_limit - free)
+        block = rows[zmp_count: zmp_count + two]
+        block[:n, :n] = block[n:, n:two] = self.acceleration_input
+        free = (self.acceleration_state @ state).T.reshape(-1)
+        upper[zmp_count: zmp_count + two] = cycle.acceleration_limit - free
+        lower[zmp_count: zmp_count + two] = -cycle.acceleration_limit - free
         # Kinematic region: n . (f_q - f_prev) <= offset.
-        count = len(cycle.kinematic_offsets)
-        kinematic = np.zeros((count, size))
-        for row in range(count):
-            for axis in (0, 1):
-                base = 2 * n + axis * f
-                kinematic[row, base + cycle.kinematic_slot[row]] += cycle.kinematic_normals[row, axis]
-                if cycle.kinematic_previous[row] >= 0:
-                    kinematic[row, base + cycle.kinematic_previous[row]] -= (
-                        cycle.kinematic_normals[row, axis])
-        blocks.append(kinematic)
-        upper.append(cycle.kinematic_offsets)
-        lower.append(np.full(count, -np.inf))
-        empty = np.zeros((0, size))
-        return QpProblem(hessian, gradient, empty, np.zeros(0), np.vstack(blocks),
-                         np.concatenate(lower), np.concatenate(upper))
+        if kinematic_count:
+            index = zmp_count + two + np.arange(kinematic_count)
+            slot, previous = cycle.kinematic_slot, cycle.kinematic_previous
+            kx, ky = cycle.kinematic_normals[:, 0], cycle.kinematic_normals[:, 1]
+            rows[index, two + slot], rows[index, two + f + slot] = kx, ky
+            chained = previous >= 0
+            rows[index[chained], two + previous[chained]] = -kx[chained]
+            rows[index[chained], two + f + previous[chained]] = -ky[chained]
+            upper[zmp_count + two:] = cycle.kinematic_offsets
+        return QpProblem(hessian, gradient, np.zeros((0, size)), np.zeros(0), rows, lower, upper)
 
     def _add_rest(self, hessian: np.ndarray, gradient: np.ndarray, cycle: VelocityCycle) -> None:
         """Add ``q/2 sum_i r_i ||c_i - c_rest||^2`` (``q = stop_position_weight``), both axes."""
@@ -316,7 +314,9 @@ class VelocityQp:
 
         The residual of window ``w`` at MPC sample ``i`` is ``e = M u + m_0 - v_ref`` per axis;
         its components along ``(cos t, sin t)`` and across ``(-sin t, cos t)`` the heading
-        ``t`` of the window are weighted separately, which couples the two axes.
+        ``t`` of the window are weighted separately, which couples the two axes:
+        ``H_xx += M^T diag(a cos^2 + b sin^2) M``, ``H_xy += M^T diag((a - b) cos sin) M``,
+        ``H_yy += M^T diag(a sin^2 + b cos^2) M`` for weights ``a`` (along), ``b`` (across).
         """
         n = self.pred.period_count
         for (forward, lateral, scale, in_horizon, mean_input, mean_state), reference, known, headings in zip(
@@ -324,14 +324,18 @@ class VelocityQp:
                 cycle.window_headings):
             known = np.where(in_horizon[:, None], 0.0, known)
             free = mean_state @ cycle.com_state - scale * known - reference  # (N, 2)
-            cos, sin = np.cos(headings)[:, None], np.sin(headings)[:, None]
-            for weight, (cx, cy) in ((forward, (cos, sin)), (lateral, (-sin, cos))):
-                if weight == 0.0:
-                    continue
-                rows = np.hstack([cx * mean_input, cy * mean_input])  # (N, 2N)
-                offset = cx[:, 0] * free[:, 0] + cy[:, 0] * free[:, 1]
-                hessian[: 2 * n, : 2 * n] += weight * rows.T @ rows
-                gradient[: 2 * n] += weight * rows.T @ offset
+            cos, sin = np.cos(headings), np.sin(headings)
+            xx = forward * cos * cos + lateral * sin * sin
+            xy = (forward - lateral) * cos * sin
+            yy = forward * sin * sin + lateral * cos * cos
+            transposed = mean_input.T
+            hessian[:n, :n] += transposed @ (xx[:, None] * mean_input)
+            cross = transposed @ (xy[:, None] * mean_input)
+            hessian[:n, n: 2 * n] += cross
+            hessian[n: 2 * n, :n] += cross.T
+            hessian[n: 2 * n, n: 2 * n] += transposed @ (yy[:, None] * mean_input)
+            gradient[:n] += transposed @ (xx * free[:, 0] + xy * free[:, 1])
+            gradient[n: 2 * n] += transposed @ (xy * free[:, 0] + yy * free[:, 1])
 
     def split(self, z: np.ndarray, footstep_count: int) -> tuple[np.ndarray, np.ndarray]:
         """``(N, 2)`` jerks [m/s^3] and ``(F, 2)`` footstep positions [m] of a solution."""

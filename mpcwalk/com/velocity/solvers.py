@@ -1,20 +1,11 @@
 """Back ends of the velocity QP, each checked: ``daqp.solve`` (default), proxsuite, casadi.
 
-**Whitened variables.** The condensed problem's Hessian spans six decades: a footstep moved
-together with the ZMP around it costs only the CoP centring ``beta`` (1e-6), a jerk the velocity
-terms (up to 0.2), so its smallest eigenvalue is about 1e-6. A solver that stops on an absolute
-dual residual (proxsuite: ``|H z + g + C^T lambda| <= eps_abs``) then leaves the minimiser
-``eps_abs / 1e-6`` off: 1e-5 m on the footsteps at ``eps_abs = 1e-10``, where the active-set
-solvers (DAQP, qpOASES), which solve the KKT system of their active set exactly, agree to 1e-11.
-Both condensed back ends therefore solve the same problem in whitened variables ``w = L^T z``,
-``H = L L^T`` (Cholesky): Hessian the identity, linear term ``L^{-1} g``, rows ``C L^{-T}``,
-bounds unchanged, ``z = L^{-T} w`` (:func:`whiten`). The minimiser is the same; a dual residual
-of ``eps`` now means ``|w - w*| <= eps``, so proxsuite agrees with DAQP to 1e-9.
+Both condensed back ends solve the problem in whitened variables
+(:mod:`~mpcwalk.com.velocity.whitening`): the same minimiser, a Hessian equal to the identity, so
+that proxsuite's absolute tolerances mean the same on footsteps and jerks.
 
-- ``daqp``: the whitened QP in the deviation from its unconstrained optimum ``w* = -L^{-1} g``,
-  by :class:`~mpcwalk.com.qp.active_set.DeviationSolver` (DAQP's stateless ``daqp.solve`` on a
-  working subset of rows, constraint generation, every row and the KKT conditions checked), the
-  default back end of the fixed-footstep QP too. With no row violated at ``w*`` no solver runs.
+- ``daqp``: DAQP's stateless ``daqp.solve`` (dual active set) on the whitened QP; exit flag 1
+  (``SOLVED``), then the primal and dual residuals checked.
 - ``proxsuite``: a fresh ``proxsuite.proxqp.dense.QP`` on the whitened problem; status
   ``PROXQP_SOLVED``.
 - ``casadi``: an independent formulation written from the cycle data alone (states at the MPC
@@ -34,16 +25,16 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_triangular
 
 from ...errors import NoSolutionFound
 from ..cart_table import CartTable
-from ..qp.active_set import DeviationSolver, RowBuffers
 from ..qp.condensed import QpProblem
+from ..qp.daqp_backend import daqp_status
 from ..qp.problem import Prediction
 from ..qp.solution import check_solution
 from .params import VelocityQpParameters
 from .problem import VelocityCycle
+from .whitening import WhitenedQp, whiten
 
 
 @dataclass(frozen=True)
@@ -76,58 +67,9 @@ class VelocitySolution:
     dual_residual: float = 0.0
 
 
-@dataclass(frozen=True)
-class WhitenedQp:
-    """A QP in whitened variables ``w = L^T z`` (module docstring).
-
-    Attributes:
-        problem: The QP in ``w``: Hessian the identity, linear term ``L^{-1} g``, rows
-            ``C L^{-T}``, bounds unchanged.
-        factor: ``L``, lower Cholesky factor of the physical Hessian.
-    """
-
-    problem: QpProblem
-    factor: np.ndarray
-
-    def physical(self, w: np.ndarray) -> np.ndarray:
-        """``z = L^{-T} w``."""
-        return solve_triangular(self.factor, w, lower=True, trans="T", check_finite=False)
-
-
-def whiten(problem: QpProblem) -> WhitenedQp:
-    """The same QP in whitened variables (no equality rows: the velocity QP has none).
-
-    Raises:
-        NoSolutionFound: If the Hessian is not positive definite.
-    """
-    try:
-        factor = np.linalg.cholesky(problem.H)
-    except np.linalg.LinAlgError:
-        raise NoSolutionFound("NOT_CONVEX", None, problem, "the Hessian is not positive definite") from None
-    linear = solve_triangular(factor, problem.g, lower=True, check_finite=False)
-    rows = solve_triangular(factor, problem.C.T, lower=True, check_finite=False).T
-    size = len(linear)
-    whitened = QpProblem(np.eye(size), linear, np.zeros((0, size)), np.zeros(0),
-                         np.ascontiguousarray(rows), problem.l, problem.u)
-    return WhitenedQp(whitened, factor)
-
-
-#: Deviation solvers and their buffers, per variable count (reused from cycle to cycle).
-_DEVIATION: dict[int, tuple[DeviationSolver, RowBuffers]] = {}
-
-
-def _deviation(tolerance: float, variables: int, rows: int) -> tuple[DeviationSolver, RowBuffers]:
-    solver, buffers = _DEVIATION.get(variables, (None, None))
-    if solver is None or solver.tolerance != tolerance or buffers.capacity < rows:
-        solver = DeviationSolver(1e-10, 10_000, tolerance)
-        buffers = RowBuffers.allocate(max(rows, 256), variables)
-        _DEVIATION[variables] = solver, buffers
-    return solver, buffers
-
-
 def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None = None,
                whitened: WhitenedQp | None = None) -> VelocitySolution:
-    """Solve the whitened QP by DAQP on the deviation from its unconstrained optimum, checked.
+    """Solve the whitened QP with DAQP's stateless ``daqp.solve`` and check the result.
 
     Args:
         problem: The physical QP.
@@ -135,28 +77,23 @@ def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None =
         cycle: Cycle index, for errors.
         whitened: ``whiten(problem)`` if already computed.
     """
+    import daqp
+
     start = time.perf_counter()
     whitened = whitened or whiten(problem)
     white = whitened.problem
-    optimum = -white.g
-    total = len(white.u)
-    solver, buffers = _deviation(qp.residual_tolerance, len(optimum), total)
-    buffers.rows[:total] = white.C
-    values = white.C @ optimum
-    np.subtract(white.u, values, out=buffers.upper[:total])
-    np.subtract(white.l, values, out=buffers.lower[:total])
-    buffers.keys[:total] = np.arange(total)
-    result = solver.solve(buffers, total, warm=False)
-    if not result.ok:
-        raise NoSolutionFound(result.status, cycle, problem, result.reason)
-    x = whitened.physical(optimum + result.deviation)
-    primal = problem.primal_residual(x)
-    if primal > qp.residual_tolerance:
-        raise NoSolutionFound(result.status, cycle, problem,
-                              f"constraint violation {primal:.3g} > {qp.residual_tolerance:g}")
-    return VelocitySolution(x, result.status if result.iterations else "unconstrained", "daqp", 0.0,
-                            time.perf_counter() - start, result.iterations,
-                            len(result.active_keys), total, primal, result.dual_residual)
+    sense = np.zeros(len(white.u), dtype=np.int32)
+    w, _, exitflag, info = daqp.solve(white.H, white.g, white.C, white.u, white.l, sense,
+                                      primal_tol=1e-10)
+    status = daqp_status(exitflag)
+    if exitflag != 1:  # no multipliers to check (DAQP leaves them undefined)
+        raise NoSolutionFound(status, cycle, problem, f"daqp exit flag {exitflag}")
+    w, z = np.asarray(w, dtype=float), np.asarray(info["lam"], dtype=float)
+    ok, primal, dual, reason = check_solution(white, w, np.zeros(0), z, qp.residual_tolerance)
+    if not ok:
+        raise NoSolutionFound(status, cycle, problem, reason)
+    return VelocitySolution(whitened.physical(w), status, "daqp", 0.0, time.perf_counter() - start,
+                            int(info["iterations"]), int(np.count_nonzero(z)), len(z), primal, dual)
 
 
 def solve_proxsuite(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None = None

@@ -119,6 +119,7 @@ class VelocityWalker:
         self.history = WalkHistory()  # CoM position, velocity and heading reference per sample
         self._cycles: list[dict[str, Any]] = []
         self._defer_stop = False  # this cycle plans a step in place instead of the stop
+        self._polygons: dict = {}  # polygon rows shared by the cycles' horizons
 
     # ----------------------------------------------------------------------------- commands
     @property
@@ -226,7 +227,7 @@ class VelocityWalker:
                 feet.append(FootRef(previous.side.other, yaw, None, index - len(self.supports)))
                 index += 1
         timing = Timing(self.double, self.single, self.start, final)
-        plan = HorizonPlan(feet, timing, self.standing, self.params)
+        plan = HorizonPlan(feet, timing, self.standing, self.params, self._polygons)
         walking = self.start is not None and not stopping and final is None
         return plan, self._instant_reference(np.arange(k, k + (self.n + 1) * self.m), walking)
 
@@ -306,9 +307,8 @@ class VelocityWalker:
         self.history.extend(states[:, 0, :], self._current_reference,
                             self._heading_reference().at(np.arange(k, k + m)))
         self._jerks.append(np.repeat(jerk[None], m, axis=0))
-        for sample in range(k, k + m):
-            constant, weights = plan.centre(sample)
-            self._centres.append(constant + weights @ footsteps if len(weights) else constant)
+        constant, weights = plan.centres(np.arange(k, k + m))
+        self._centres.extend(constant + weights @ footsteps if weights.shape[1] else constant)
         timing = plan.timing
         if plan.timing.final is not None and self.final is None:
             final = timing.final
