@@ -256,19 +256,19 @@ class HorizonPlan:
         reference's quintic ``sigma`` of the progress (to the middle in the final one).
         """
         kinds, indices, progress = self.timing.phases(samples)
-        sigma = quintic(progress)
-        constant, weights = np.zeros((len(kinds), 2)), np.zeros((len(kinds), self.slot_count))
         codes = kinds * (1 << 32) + indices + 1
-        for code in np.unique(codes):
-            rows = codes == code
-            first = int(np.flatnonzero(rows)[0])
-            start, end = self._endpoints(KINDS[kinds[first]], int(indices[first]))
-            c0, w0 = self._weights(*start)
-            c1, w1 = self._weights(*end)
-            s = sigma[rows, None]
-            constant[rows] = c0 + s * (c1 - c0)
-            weights[rows] = w0 + s * (w1 - w0)
-        return constant, weights
+        _, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
+        ends = np.zeros((2, len(first), 2 + self.slot_count))  # [sigma = 0, sigma = 1] per phase
+        for group, row in enumerate(first.tolist()):
+            for end, terms in enumerate(self._endpoints(KINDS[kinds[row]], int(indices[row]))):
+                for foot, weight in terms:
+                    if foot.slot is None:
+                        ends[end, group, :2] += weight * foot.position
+                    else:
+                        ends[end, group, 2 + foot.slot] += weight
+        start = ends[0][inverse]
+        values = start + quintic(progress)[:, None] * (ends[1][inverse] - start)
+        return values[:, :2], values[:, 2:]
 
     def centre(self, sample: int) -> tuple[np.ndarray, np.ndarray]:
         """ZMP centring reference at ``sample``: constant ``(2,)`` and footstep weights ``(F,)``."""

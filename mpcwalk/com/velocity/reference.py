@@ -88,16 +88,31 @@ def instant_reference(samples: np.ndarray, now: int, heading: HeadingReference,
 
 def window_terms(windows: list[tuple[int, float, float]], now: int, m: int, n: int,
                  com_position: np.ndarray, heading: HeadingReference, command: VelocityCommand,
-                 history: WalkHistory, walking: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The mean-velocity terms of the windows ending at the cycle's MPC samples.
+                 history: WalkHistory, walking: bool
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The velocity terms of the cycle's MPC samples ``now + m i``, ``i = 1 .. N``.
+
+    The references are evaluated once on the grid ``now + m j`` that every window covers (each
+    window is a whole number of MPC periods), the window means by cumulative sums.
 
     Returns:
         ``(W, N, 2)`` mean references [m/s], ``(W, N, 2)`` known window starts [m] (NaN in
-        the horizon), ``(W, N)`` headings [rad].
+        the horizon), ``(W, N)`` headings [rad], and the ``(N, 2)`` instantaneous velocity
+        reference [m/s] at the MPC samples.
     """
-    ends = now + m * np.arange(1, n + 1)
+    lengths = [window // m for window, _, _ in windows]
+    low = 1 - max(lengths, default=0)
+    grid = now + m * np.arange(low, n + 1)
+    reference = instant_reference(grid, now, heading, command, history, walking)
+    sums = np.zeros((len(grid) + 1, 2))
+    np.cumsum(reference, axis=0, out=sums[1:])
+    rows = np.arange(1, n + 1)
+    ends = now + m * rows
     means, known, headings = [], [], []
-    for window, _, _ in windows:
+    for (window, _, _), length in zip(windows, lengths):
+        if length * m != window:
+            raise ValueError("a mean-velocity window must be a whole number of MPC periods")
+        means.append((sums[rows - low + 1] - sums[rows - length - low + 1]) / length)
         middles = ends - window // 2
         angle = heading.at(middles)
         past = (middles >= 0) & (middles < now)
@@ -105,10 +120,6 @@ def window_terms(windows: list[tuple[int, float, float]], now: int, m: int, n: i
         if history.count:
             angle[middles < 0] = history.headings[0]
         headings.append(angle)
-        inside = np.arange(m, window + 1, m)
-        samples = (ends[:, None] - window + inside[None, :]).ravel()
-        means.append(instant_reference(samples, now, heading, command, history, walking)
-                     .reshape(n, len(inside), 2).mean(axis=1))
         starts = ends - window
         positions = np.full((n, 2), np.nan)
         positions[starts == now] = com_position
@@ -116,4 +127,4 @@ def window_terms(windows: list[tuple[int, float, float]], now: int, m: int, n: i
         positions[before] = (history.positions[np.maximum(starts[before], 0)] if history.count
                              else com_position)
         known.append(positions)
-    return np.array(means), np.array(known), np.array(headings)
+    return np.array(means), np.array(known), np.array(headings), reference[1 - low:]

@@ -198,8 +198,8 @@ class VelocityWalker:
     def _heading_at(self, sample: int) -> float:
         return float(self._heading_reference().at(sample))
 
-    def horizon(self) -> tuple[HorizonPlan, np.ndarray]:
-        """The supports of the current cycle's horizon and the ``(N, 2)`` velocity reference [m/s]."""
+    def horizon(self) -> HorizonPlan:
+        """The supports of the current cycle's horizon."""
         self._update_start()
         k, fine, step = self.sample, self.m * self.n, self.double + self.single
         feet = [FootRef.known(s) for s in self.supports]
@@ -228,24 +228,22 @@ class VelocityWalker:
                 index += 1
         timing = Timing(self.double, self.single, self.start, final)
         plan = HorizonPlan(feet, timing, self.standing, self.params, self._polygons)
-        walking = self.start is not None and not stopping and final is None
-        return plan, self._instant_reference(np.arange(k, k + (self.n + 1) * self.m), walking)
-
-    def _instant_reference(self, samples: np.ndarray, walking: bool) -> np.ndarray:
-        return instant_reference(samples, self.sample, self._heading_reference(), self.command,
-                                 self.history, walking)
+        return plan
 
     def describe(self) -> tuple[HorizonPlan, VelocityCycle]:
         """The horizon and the data of the current cycle's QP (nothing is advanced)."""
-        plan, reference = self.horizon()
+        plan = self.horizon()
         walking = self._walking(plan)
-        mean, positions, headings = window_terms(self.windows, self.sample, self.m, self.n,
-                                                 self.com_state[0], self._heading_reference(),
-                                                 self.command, self.history, walking)
-        self._current_reference = reference[: self.m]
-        cycle = describe_cycle(plan, self.sample, self.com_state, reference[self.m:: self.m],
-                               self.sampler, self.region, self.qp, mean, positions,
-                               stopping=not walking, window_headings=headings)
+        heading = self._heading_reference()
+        mean, positions, headings, reference = window_terms(
+            self.windows, self.sample, self.m, self.n, self.com_state[0], heading, self.command,
+            self.history, walking)
+        self._current_reference = instant_reference(np.arange(self.sample, self.sample + self.m),
+                                                    self.sample, heading, self.command,
+                                                    self.history, walking)
+        cycle = describe_cycle(plan, self.sample, self.com_state, reference, self.sampler,
+                               self.region, self.qp, mean, positions, stopping=not walking,
+                               window_headings=headings)
         return plan, cycle
 
     def _walking(self, plan: HorizonPlan) -> bool:
