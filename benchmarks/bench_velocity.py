@@ -1,0 +1,75 @@
+"""Velocity walk cycle times: one ``VelocityWalker.advance()`` per 0.1 s MPC period.
+
+Usage: python benchmarks/bench_velocity.py [--passes P] [--json]
+
+Three walks (forward 0.25 m/s, lateral 0.1 m/s, turning 0.2 m/s at 0.2 rad/s), each 6 s at the
+command then 3 s at zero (a stop), ``P`` passes each (3 by default), garbage collector off,
+first pass of each walk's first cycles included (no separate warm-up: a controller pays them).
+Prints, per walk, the median and p99 over all cycles of all passes and the p99 of each cycle's
+fastest pass (the figure without most preemptions of a loaded machine), with the load average.
+Only the public ``VelocityWalker`` API is used, so the same script times any version of it
+(``PYTHONPATH=<old checkout> python benchmarks/bench_velocity.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import time
+
+import numpy as np
+
+from mpcwalk.com.velocity import VelocityWalker
+
+WALKS = {"forward": (0.25, 0.0, 0.0), "lateral": (0.0, 0.1, 0.0), "turning": (0.2, 0.0, 0.2)}
+WALK_S, STOP_S = 6.0, 3.0
+
+
+def one_pass(command) -> np.ndarray:
+    """Cycle times [s] of one walk."""
+    walker = VelocityWalker()
+    walker.set_velocity(*command)
+    period = walker.params.sampling_period
+    stop, end = round(WALK_S / period), round((WALK_S + STOP_S) / period)
+    times = []
+    gc.disable()
+    try:
+        while walker.sample < end:
+            if walker.sample >= stop and not walker.command.is_zero:
+                walker.set_velocity(0.0, 0.0, 0.0)
+            start = time.perf_counter()
+            walker.advance()
+            times.append(time.perf_counter() - start)
+    finally:
+        gc.enable()
+    return np.array(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--passes", type=int, default=3)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    one_pass(WALKS["forward"])  # imports, compiled kernels
+    results = {"load_average_start": [round(v, 2) for v in os.getloadavg()]}
+    for name, command in WALKS.items():
+        passes = np.array([one_pass(command) for _ in range(args.passes)])
+        results[name] = {"command": command, "cycles": int(passes.size),
+                         "median_us": float(np.median(passes) * 1e6),
+                         "p99_us": float(np.percentile(passes, 99) * 1e6),
+                         "p99_fastest_of_passes_us": float(np.percentile(passes.min(axis=0), 99) * 1e6)}
+    results["load_average_end"] = [round(v, 2) for v in os.getloadavg()]
+    if args.json:
+        print(json.dumps(results, indent=2))
+        return
+    print(f"load average {results['load_average_start']} -> {results['load_average_end']}")
+    for name in WALKS:
+        r = results[name]
+        print(f"{name:8s} {r['command']}: median {r['median_us']:8.1f} us, p99 {r['p99_us']:8.1f} us, "
+              f"p99 fastest of passes {r['p99_fastest_of_passes_us']:8.1f} us ({r['cycles']} cycles)")
+
+
+if __name__ == "__main__":
+    main()
