@@ -323,3 +323,21 @@ def test_cli_velocity_walk(tmp_path, capsys):
     assert "vx=1" in error and len(error.strip().splitlines()) == 1
     assert main(["walk", "--velocity", "0.1 0", "--duration", "2"]) == 2
     assert "VX VY WZ" in capsys.readouterr().err
+
+
+def test_cli_velocity_walk_feeds_the_whole_body(tmp_path):
+    """--velocity with --whole-body: the walk is brought to rest, then tracked by the IK."""
+    from mpcwalk.cli import main
+
+    out, summary_path = tmp_path / "walk.npz", tmp_path / "summary.json"
+    assert main(["walk", "--velocity", "0.15 0 0", "--duration", "2", "--whole-body", "--out", str(out),
+                 "--summary-json", str(summary_path)]) == 0
+    summary, data = json.loads(summary_path.read_text()), np.load(out)
+    assert len(data["t"]) == summary["samples"] and len(data["q"]) == summary["samples"]
+    assert summary["foot_error_max"] < 1e-4 and summary["com_error_max"] < 1e-4
+    period = data["t"][1] - data["t"][0]
+    speed = np.linalg.norm(np.diff(data["com"][-21:, :2], axis=0), axis=1) / period
+    assert speed.max() < 1e-3  # the CLI let the CoM settle after the last landing
+    left, right = data["left_foot"][-1], data["right_foot"][-1]
+    lateral = -math.sin(left[5]) * (left[0] - right[0]) + math.cos(left[5]) * (left[1] - right[1])
+    assert lateral == pytest.approx(0.19, abs=1e-6) and abs(left[5] - right[5]) < 1e-9

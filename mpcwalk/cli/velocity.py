@@ -65,11 +65,12 @@ def velocity_schedule(args: argparse.Namespace) -> VelocitySchedule:
     return VelocitySchedule.constant(VelocityCommand(*values))
 
 
+#: Time the CoM is given to settle after the last landing of a whole-body velocity walk [s].
+SETTLE_TIME = 1.5
+
+
 def run_velocity(args: argparse.Namespace) -> int:
     """Run the velocity walk of ``walk`` and write its outputs."""
-    if args.whole_body:
-        raise MpcwalkError("--whole-body with --velocity: run the walk, save it with --out walk.npz; "
-                           "whole-body tracking of a velocity walk from the command line is not wired yet")
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CommandError("--duration", f"must be a positive number of seconds, got {args.duration!r}")
     schedule = velocity_schedule(args)
@@ -78,25 +79,21 @@ def run_velocity(args: argparse.Namespace) -> int:
         step_height=args.step_height, com_height=args.com_height, sampling_period=args.sampling_period,
         preview_time=args.preview_time, gravity=args.gravity)
     region = None
-    if args.robot is not None:
+    if args.robot is not None or args.whole_body:
         from ..body.kinematic_region import robot_kinematic_region
+        from .wholebody import DEFAULT_ROBOT, fit_to_robot
 
-        region = robot_kinematic_region(args.robot)
+        region = robot_kinematic_region(args.robot or DEFAULT_ROBOT)
+        if args.whole_body:
+            params = fit_to_robot(args, params)[1]
     qp = VelocityQpParameters(solver=args.velocity_solver,
                               on_infeasible_command="clamp" if args.clamp_velocity else "error")
-    walker = VelocityWalker(params, qp, region)
     start = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", VelocityClampedWarning)
-        while walker.time < args.duration - 1e-9:
-            command = schedule.at(walker.time)
-            if command != walker.command:
-                walker.set_velocity(command.vx, command.vy, command.wz)
-            walker.advance()
+    walker = walk_schedule(VelocityWalker(params, qp, region), schedule, args.duration,
+                           settle=args.whole_body)
     elapsed = time.perf_counter() - start
-    notes = sorted({str(w.message) for w in caught})
-    for note in notes:
-        print(f"mpcwalk: warning: {note}", file=sys.stderr)
+    if args.whole_body:
+        return run_velocity_wholebody(args, walker)
     trajectory, reference, plan = walker.trajectory(), walker.reference(), walker.plan
     summary = walk_summary(trajectory, reference)
     summary.update({"steps": plan.step_count, "generation_time_s": elapsed,
@@ -114,3 +111,52 @@ def run_velocity(args: argparse.Namespace) -> int:
             if key in summary:
                 print(f"wrote {summary[key]}")
     return 0
+
+
+def walk_schedule(walker: VelocityWalker, schedule: VelocitySchedule, duration: float,
+                  settle: bool = False) -> VelocityWalker:
+    """Advance ``walker`` for ``duration`` [s] after ``schedule`` (clamp warnings on stderr).
+
+    With ``settle``, a zero command follows until :data:`SETTLE_TIME` after the last landing,
+    so that the walk ends standing (a whole body needs a whole walk).
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", VelocityClampedWarning)
+        while walker.time < duration - 1e-9:
+            command = schedule.at(walker.time)
+            if command != walker.command:
+                walker.set_velocity(command.vx, command.vy, command.wz)
+            walker.advance()
+        if settle:
+            walker.set_velocity(0.0, 0.0, 0.0)
+            settle_samples = round(SETTLE_TIME / walker.params.sampling_period)
+            while walker.start is not None and (walker.landed_at() is None
+                                                or walker.sample < walker.landed_at() + settle_samples):
+                walker.advance()
+    for note in sorted({str(w.message) for w in caught}):
+        print(f"mpcwalk: warning: {note}", file=sys.stderr)
+    return walker
+
+
+def run_velocity_wholebody(args: argparse.Namespace, walker: VelocityWalker) -> int:
+    """The whole-body stage of ``mpcwalk walk --velocity ... --whole-body`` on the walk done.
+
+    The walk used the robot's fitted parameters (feet, half-sitting CoM height) and kinematic
+    region; :func:`~mpcwalk.cli.wholebody.run_wholebody` gets the chosen plan, the parameters
+    whose schedule is the walk's (:meth:`VelocityWalker.reference_parameters`) and the walk's
+    own trajectory.
+
+    Raises:
+        MpcwalkError: If the whole-body stage asks for another CoM height than the walk's.
+    """
+    from .wholebody import run_wholebody
+
+    trajectory, params = walker.trajectory(), walker.reference_parameters()
+
+    def generator(reference, wanted):
+        if abs(wanted.com_height - params.com_height) > 1e-9:
+            raise MpcwalkError(f"--whole-body wants a CoM height of {wanted.com_height:.4g} m, the "
+                               f"velocity walk ran at {params.com_height:.4g} m: give --com-height")
+        return trajectory
+
+    return run_wholebody(args, walker.plan, params, generator)

@@ -337,12 +337,12 @@ class VelocityWalker:
         left, right = self.standing
         return FootstepPlan(left, right, tuple(self.supports) or (left,))
 
-    def reference(self) -> ZmpReference:
-        """The reference of the samples walked: phases, feet and polygons of the chosen plan.
+    def reference_parameters(self) -> WalkingParameters:
+        """The walking parameters whose schedule of :attr:`plan` is the walk's (see :meth:`reference`).
 
-        Built by :func:`~mpcwalk.steps.reference.zmp_reference` from :attr:`plan` with the
-        initial phase ending at the first ZMP shift; its ZMP is the centring reference the QP
-        tracked.
+        The initial phase ends at the first ZMP shift; the final phase lasts until the last
+        sample walked (when the walk has stopped), so that ``zmp_reference(plan, params)`` of a
+        stopped walk has exactly the samples walked.
 
         Raises:
             CommandError: Before the first cycle.
@@ -351,16 +351,31 @@ class VelocityWalker:
         if count == 0:
             raise CommandError("trajectory", "no cycle has run yet: call advance() first")
         step = self.double + self.single
-        if self.start is None:
-            initial = max(count * period, self.params.preview_time)
-        else:
-            initial = self.start * period
+        initial = max(count * period, self.params.preview_time) if self.start is None else (
+            self.start * period)
         final = period
         if self.final is not None:
             final = max(1, count - (self.start + self.final * step + self.double)) * period
-        params = replace(self.params, initial_phase_time=initial, final_phase_time=final)
-        reference = truncate_reference(zmp_reference(self.plan, params), count)
-        return replace(reference, zmp=np.array(self._centres[:count]))
+        return replace(self.params, initial_phase_time=initial, final_phase_time=final)
+
+    def reference(self) -> ZmpReference:
+        """The reference of the samples walked: phases, feet and polygons of the chosen plan.
+
+        Built by :func:`~mpcwalk.steps.reference.zmp_reference` from :attr:`plan` and
+        :meth:`reference_parameters`; its ZMP is the centring reference the QP tracked.
+
+        Raises:
+            CommandError: Before the first cycle.
+        """
+        params = self.reference_parameters()
+        reference = truncate_reference(zmp_reference(self.plan, params), self.sample)
+        return replace(reference, zmp=np.array(self._centres[: self.sample]))
+
+    def landed_at(self) -> int | None:
+        """Sample at which the last step lands (the end of its single support), once it has begun."""
+        if self.final is None:
+            return None
+        return self.start + (self.final - 1) * (self.double + self.single) + self.double + self.single
 
     def trajectory(self) -> WalkTrajectory:
         """The samples walked so far as a :class:`~mpcwalk.trajectory.WalkTrajectory`.
