@@ -262,3 +262,60 @@ def test_lateral_push_mid_single_support_survived_by_the_qp():
     assert applied.sum() == pytest.approx(0.1 / reference.params.sampling_period, abs=1)
     assert result.time[applied][0] == pytest.approx(middle, abs=0.005)
     assert result.summary["upright"], result.summary
+
+
+def test_tracking_lag_step_response():
+    """The Smith predictor's lag model against the closed form of a first-order lag."""
+    from mpcwalk.sim.observer import TrackingLag
+
+    tau, period = 0.025, 0.005
+    lag = TrackingLag(tau, period, np.zeros(2))
+    for n in range(1, 30):
+        position, velocity = lag.expected(np.array([1.0, -2.0]), np.zeros(2))
+        np.testing.assert_allclose(position, np.array([1.0, -2.0]) * (1.0 - np.exp(-n * period / tau)),
+                                   rtol=1e-12)
+        np.testing.assert_allclose(velocity, (np.array([1.0, -2.0]) - position) / tau, rtol=1e-12)
+    none = TrackingLag(0.0, period, np.zeros(2))
+    np.testing.assert_array_equal(none.expected(np.array([0.3, 0.1]), np.array([1.0, 2.0])),
+                                  [[0.3, 0.1], [1.0, 2.0]])
+    with pytest.raises(ParameterError, match="tracking_lag"):
+        TrackingLag(-1.0, period, np.zeros(2))
+
+
+@pytest.mark.parametrize("generator", ["qp", "preview"])
+def test_loop_generator_is_not_fooled_by_a_steady_measurement_offset(generator):
+    """Gain 1 on a measurement offset from the command by a constant: the law brings the observed
+    CoM onto the offline plan and its own model (the command) ends the offset away from it; the old
+    form, which reset the model to the observed state, integrated the offset every cycle."""
+    from dataclasses import replace
+
+    from mpcwalk.com.pipeline import automatic_qp_parameters, make_generator
+    from mpcwalk.sim.loop import DEFAULT_QP_SOLVER, LoopGenerator
+    from mpcwalk.sim.setup import default_plan
+    from mpcwalk.steps.reference import zmp_reference
+
+    params = robot_walking_parameters(None, "hrp2like")
+    reference = zmp_reference(default_plan(params), params)
+    qp = replace(automatic_qp_parameters(params)[0], solver=DEFAULT_QP_SOLVER) if generator == "qp" else None
+    planned = make_generator(generator, params, qp).run(reference)
+    loop = LoopGenerator(generator, params, qp)
+    state = loop.start(reference.zmp[0])
+    offset = np.array([0.003, -0.002])
+    for _ in range(reference.sample_count - 1):
+        observed = state.com_state.copy()
+        observed[0] += offset
+        state, _ = loop.cycle(state, observed, reference)
+    final = planned.com_position[-1, :2]
+    assert np.linalg.norm(state.com_state[0] + offset - final) < 1e-3
+    assert np.linalg.norm(state.com_state[0] - (final - offset)) < 1e-3
+    assert not loop.failures
+
+
+def test_default_walk_replanned_from_the_measured_state():
+    """The QP replanning at gain 1 from the measured CoM position and velocity walks the default walk."""
+    from mpcwalk.sim.params import ControlParameters
+
+    result = simulate(generator="qp", control=ControlParameters.measured())
+    assert result.summary["upright"], result.summary
+    assert np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2]) < 0.01
+    assert result.summary["generator_failures"] == 0

@@ -3,12 +3,16 @@
 Each control cycle ``k`` (the walk's sampling period, 5 ms by default):
 
 1. **Measure** (:mod:`mpcwalk.sim.measurement`): CoM position and velocity, CoP per foot.
-2. **Replan** the CoM from the measured state: the generator's state at sample ``k`` becomes
-   ``[c, c', c'']`` with the measured ``c, c'`` (minus the stabilizer's offset) and the
-   acceleration it had planned (the acceleration is not measured). The QP
-   (:class:`~mpcwalk.com.mpc.QpWalkingMpc`) solves from that initial state; preview control
-   (:class:`~mpcwalk.com.online.PreviewStreaming`) applies its law ``u = -Kx x + Ks sum e + sum F p``
-   to it, its summed ZMP error carried on.
+2. **Replan** the CoM: the generator's law is evaluated on the observed state, its own
+   cart-table state (the command) plus the gains of
+   :class:`~mpcwalk.sim.params.ControlParameters` times the innovation, the measured CoM position
+   and velocity minus the ones the commands predict (:mod:`mpcwalk.sim.observer`; the acceleration
+   is the planned one). The QP (:class:`~mpcwalk.com.mpc.QpWalkingMpc`) solves from that initial
+   state once per MPC period; preview control (:class:`~mpcwalk.com.online.PreviewStreaming`)
+   applies its law ``u = -Kx x + Ks sum e + sum F p`` to it. The jerk advances the generator's own
+   state (Smith's predictor), never the measurement: at gains 1
+   (:meth:`ControlParameters.measured`) the generator replans from the measured state without
+   integrating the tracking lag cycle after cycle.
 3. **Stabilize** (:mod:`mpcwalk.sim.stabilizer`): DCM feedback with the ZMP clamped in the support
    polygon adds a CoM offset.
 4. **Track** (:mod:`mpcwalk.sim.tracking`): the whole-body IK reaches the planned feet and the CoM
@@ -42,7 +46,7 @@ from ..com.online import PreviewStreaming
 from ..com.pipeline import automatic_qp_parameters, make_generator
 from ..com.qp.params import QpParameters
 from ..errors import NoSolutionFound, ParameterError
-from ..params import WalkingParameters
+from ..params import PreviewWeights, WalkingParameters
 from ..steps.footsteps import FootstepPlan
 from ..steps.reference import zmp_reference
 from .measurement import DelayedMeasurements, measure
@@ -52,6 +56,7 @@ from .recorder import Recorder
 from .result import SimulationResult
 from .setup import default_plan, robot_walking_parameters
 from .stabilizer import DcmStabilizer, StabilizerParameters
+from .observer import TrackingLag
 from .tracking import InverseDynamics, WholeBodyTracker
 
 #: QP back end of the loop when no QP settings are given (daqp with a persistent model: the
@@ -77,12 +82,12 @@ def weight_shares(support: str, zmp: np.ndarray, left: np.ndarray, right: np.nda
     return share, 1.0 - share
 
 
-class _Generator:
-    """The CoM generator fed with the measured state every cycle."""
+class LoopGenerator:
+    """The CoM generator of the closed loop: its law on the observed state, its model advanced by it."""
 
     def __init__(self, name: str, params: WalkingParameters, qp: QpParameters | None,
-                 every_cycle: bool = False):
-        generator = make_generator(name, params, qp)
+                 every_cycle: bool = False, weights: PreviewWeights | None = None):
+        generator = make_generator(name, params, qp, weights)
         self.solve_every = 1 if every_cycle or name == "preview" else generator.cycle_samples
         self.held = 0  # samples left on the current QP jerk
         self.streaming = PreviewStreaming(generator) if name == "preview" else generator
@@ -97,39 +102,42 @@ class _Generator:
     def start(self, com_xy: np.ndarray) -> Any:
         return self.streaming.initial_state(com_xy)
 
-    def cycle(self, state: Any, com_state: np.ndarray, reference: Any) -> tuple[Any, np.ndarray]:
-        """Replan from ``com_state`` ``(3, 2)`` at the sample of ``state``.
+    def cycle(self, state: Any, observed: np.ndarray, reference: Any) -> tuple[Any, np.ndarray]:
+        """The law of the generator applied to ``observed`` ``(3, 2)``; its model advanced by it.
+
+        The jerk is the generator's answer to the observed state (the QP solved from it, preview
+        control's law evaluated on it); the generator's own cart-table state ``state.com_state``
+        (the command, the Smith predictor's undelayed model) is advanced by that jerk.
 
         Returns:
-            The generator's state at the next sample and the ZMP of this one.
+            The generator's state at the next sample and the ZMP of the observed state.
         """
+        internal = state.com_state
+        zmp = observed[0] - self.ratio * observed[2]
         if self.name == "preview":
-            state = type(state)(com_state, state.error_sum, state.sample)
+            query = type(state)(observed, state.error_sum, state.sample)
         else:
-            state = type(state)(com_state, state.previous_jerk, state.sample, state.cycle)
-        if self.held > 0:  # within an MPC period: the QP's jerk is held (its own model)
+            query = type(state)(observed, state.previous_jerk, state.sample, state.cycle)
+        if self.held > 0:  # within an MPC period: the QP's jerk is held
             self.held -= 1
             jerk = state.previous_jerk
-            following = self.state_matrix @ com_state + np.outer(self.input_matrix, jerk)
-            return type(state)(following, jerk, state.sample + 1, state.cycle), \
-                com_state[0] - self.ratio * com_state[2]
+            following = self.state_matrix @ internal + np.outer(self.input_matrix, jerk)
+            return type(state)(following, jerk, state.sample + 1, state.cycle), zmp
         try:
-            output = self.streaming.cycle(state, reference)
+            output = self.streaming.cycle(query, reference)
             self.held = self.solve_every - 1
         except NoSolutionFound as error:
             # Keep the previous plan for this sample: hold the last jerk (counted in the summary).
             self.failures.append(f"sample {state.sample}: {error.status}")
             jerk = state.previous_jerk
-            following = self.state_matrix @ com_state + np.outer(self.input_matrix, jerk)
-            return type(state)(following, jerk, state.sample + 1, state.cycle + 1), \
-                com_state[0] - self.ratio * com_state[2]
-        states = output.com_states
-        following = states[1] if len(states) > 1 else output.state.com_state
-        zmp = com_state[0] - self.ratio * com_state[2]
+            following = self.state_matrix @ internal + np.outer(self.input_matrix, jerk)
+            return type(state)(following, jerk, state.sample + 1, state.cycle + 1), zmp
+        jerk = output.jerks[0].copy()
+        following = self.state_matrix @ internal + np.outer(self.input_matrix, jerk)
         if self.name == "preview":
-            return type(output.state)(following, output.state.error_sum, state.sample + 1), zmp
-        return type(output.state)(following, output.jerks[0].copy(), state.sample + 1,
-                                  state.cycle + 1), zmp
+            error_sum = output.state.error_sum
+            return type(output.state)(following, error_sum, state.sample + 1), zmp
+        return type(output.state)(following, jerk, state.sample + 1, state.cycle + 1), zmp
 
 
 def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None = None, *,
@@ -153,7 +161,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
         sim: Physics, measurement and fall settings.
         disturbances: Pushes and trunk model errors (simulator only).
         stabilizer: Stabilizer settings (off by default).
-        control: Observer gain of the replanning and the CoM integral correction.
+        control: How the measured state enters the generator's law, and the CoM corrections.
         wholebody: Whole-body IK weights.
         progress: Show a tqdm progress bar.
         fit_to_robot: Fit ``params`` to the robot (False: use them as they are).
@@ -175,7 +183,10 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     check_generator(generator)
     if generator == "qp" and qp is None:
         qp = replace(automatic_qp_parameters(params)[0], solver=DEFAULT_QP_SOLVER)
-    planned = make_generator(generator, params, qp).run(reference)
+    weights = None  # preview control's weights (the QP's are in its QpParameters)
+    if control.jerk_weight is not None and not open_loop:
+        weights = PreviewWeights(input_increment_weight=control.jerk_weight)
+    planned = make_generator(generator, params, qp, weights).run(reference)
     body = WholeBodyGenerator(description, wholebody)
     period = params.sampling_period
     substeps = sim.substeps(period)
@@ -193,13 +204,16 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     else:
         tracker = WholeBodyTracker(body, reference, period)
         q_command = tracker.start(planned.com_position[0])
-        loop_generator = _Generator(generator, params, qp, control.replan_every_cycle)
+        loop_generator = LoopGenerator(generator, params, qp, control.replan_every_cycle, weights)
         state = loop_generator.start(reference.zmp[0])
         stab = DcmStabilizer(stabilizer, omega, period)
         predicted = state.com_state.copy()
         correction, drift = np.zeros(2), np.zeros(2)
         pin_data = body.model.createData()
         com_target = planned.com_position[0].copy()
+        lag = TrackingLag(control.tracking_lag, period, com_target[:2])
+        expected = lag.expected(com_target[:2], np.zeros(2))
+        innovation = np.zeros((2, 2))
     inverse = InverseDynamics(body.model, (description.left_foot_frame, description.right_foot_frame))
     data.qpos[:] = model.qpos_from_configuration(q_command)
     mujoco.mj_forward(model.model, data)
@@ -252,9 +266,16 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
                 correction += rate * (error_now - correction)
             if control.com_drift_time > 0.0:  # slow integral of what is left (compliance, slip)
                 drift += (period / control.com_drift_time) * error[0]
+            # The innovation: what the commands do not explain (Smith's predictor). The expectation
+            # follows the generator's command without the corrections, which act on what they
+            # remove from it.
+            raw = measured - expected
+            filter_rate = min(1.0, period / control.innovation_filter_time) \
+                if control.innovation_filter_time > 0.0 else 1.0
+            innovation += filter_rate * (raw - innovation)
             observed = predicted.copy()
-            observed[0] += control.position_feedback * error[0]
-            observed[1] += control.velocity_feedback * error[1]
+            observed[0] += control.position_feedback * innovation[0]
+            observed[1] += control.velocity_feedback * innovation[1]
             if control.acceleration_feedback and np.all(np.isfinite(seen.cop_in_world)):
                 pendulum = omega**2 * (seen.com_in_world[:2] - seen.cop_in_world)
                 observed[2] += control.acceleration_feedback * (pendulum - predicted[2])
@@ -264,6 +285,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             zmp_command = stab.last_zmp_command
             predicted = state.com_state.copy()
             com_target = np.array([*(predicted[0] + offset[0] - correction - drift), params.com_height])
+            expected = lag.expected(predicted[0] + offset[0], predicted[1] + offset[1])
             t_generator = time.perf_counter()
             try:
                 q_next = tracker.step(k + 1, com_target)

@@ -164,16 +164,36 @@ class SimulationParameters:
 class ControlParameters:
     r"""How the measured CoM enters the closed loop (:mod:`mpcwalk.sim.loop`).
 
-    The generator replans every cycle from its predicted state plus these gains times the
-    measured error (1: from the measured value itself).
+    Every cycle the generator's law (the QP solved from a state, preview control's
+    :math:`u = -K_x x + K_s \sum e + \sum F p^{ref}`) is evaluated on the *observed* state
+
+    .. math::
+
+        \hat x_k = s_k + \mathrm{diag}(g_p, g_v, 0)\, \nu_k, \qquad
+        \nu_k = y_k - \hat y_k,
+
+    with :math:`s_k` the generator's own cart-table state (the commanded CoM), :math:`y_k` the
+    measured CoM position and velocity, :math:`\hat y_k` the measurement the commands predict
+    (:class:`~mpcwalk.sim.observer.TrackingLag`: the command itself when ``tracking_lag`` is 0)
+    and :math:`g_p, g_v` the gains below; the jerk it returns advances :math:`s` (Smith's
+    predictor, :mod:`mpcwalk.sim.observer`). At gains 1 and no lag model, :math:`\hat x` is the
+    measured CoM position and velocity (with the planned acceleration): the generator *replans
+    from the measured state*, and, since its model is advanced by its own jerk rather than reset to
+    the measurement, a steady offset between command and measurement is not integrated cycle
+    after cycle (which made the earlier gain-1 loop diverge within 2 s).
+
+    The defaults (gains 0, :meth:`measured` for gains 1) leave the generator on its plan and bring
+    the measured CoM where the plan wants it through the model-error correction and the drift
+    integral: on the default 20 ms contact, every gain-1 variant measured falls under the 100 N
+    push, on Talos and G1 (README, "closed loop"), so it is not the default.
 
     Attributes:
-        position_feedback: Gain on the CoM position error, in ``[0, 1]``.
-        velocity_feedback: Gain on the CoM velocity error, in ``[0, 1]``.
+        position_feedback: Gain :math:`g_p` on the CoM position innovation, in ``[0, 1]``.
+        velocity_feedback: Gain :math:`g_v` on the CoM velocity innovation, in ``[0, 1]``.
         acceleration_feedback: Gain on the CoM acceleration error, in ``[0, 1]``, the measured
             acceleration being :math:`\omega^2 (c - p)` with the measured CoP :math:`p`.
-        com_integral_time: Time constant of the integral correction that makes the measured CoM
-            reach the intended one despite model errors and contact compliance [s] (0: off).
+        com_integral_time: Time constant of the correction that makes the measured CoM reach the
+            intended one despite model errors [s] (0: off); it is also removed from the innovation.
         feedforward_filter_time: Time constant of the low-pass filter on the commanded joint
             accelerations of the inverse-dynamics feedforward [s] (0: none).
         com_correction: What the CoM correction removes: ``"model"``, the difference between the
@@ -184,7 +204,13 @@ class ControlParameters:
         com_drift_time: Time constant of a slow integral of the measured CoM's error to the
             intended one, on top of the correction [s] (0: off).
         replan_every_cycle: Solve the QP every control cycle; otherwise once per MPC period
-            (its jerk held in between, from the observed state), as the QP is designed.
+            (its jerk held in between), as the QP is designed.
+        tracking_lag: Time constant :math:`\tau` of the first-order lag from commanded to measured
+            CoM in the Smith predictor [s] (0: the measurement is expected to equal the command).
+        innovation_filter_time: Time constant of a low-pass filter on the innovation [s] (0: none).
+        jerk_weight: Preview control's jerk weight :math:`R` in the closed loop, its offline
+            plan included (None: the seed's 1e-6; the QP's weights are its ``QpParameters``). It
+            sets the law's bandwidth: README, "closed loop".
     """
 
     position_feedback: float = 0.0
@@ -195,14 +221,27 @@ class ControlParameters:
     replan_every_cycle: bool = False
     com_correction: str = "model"
     com_drift_time: float = 2.0
+    tracking_lag: float = 0.0
+    innovation_filter_time: float = 0.0
+    jerk_weight: float | None = None
 
     def __post_init__(self) -> None:
         check_finite(self)
         for name in ("position_feedback", "velocity_feedback", "acceleration_feedback"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ParameterError(name, getattr(self, name), "in [0, 1]")
-        _positive("com_integral_time", self.com_integral_time, allow_zero=True)
-        _positive("feedforward_filter_time", self.feedforward_filter_time, allow_zero=True)
-        _positive("com_drift_time", self.com_drift_time, allow_zero=True)
+        for name in ("com_integral_time", "feedforward_filter_time", "com_drift_time",
+                     "tracking_lag", "innovation_filter_time"):
+            _positive(name, getattr(self, name), allow_zero=True)
+        if self.jerk_weight is not None and not (math.isfinite(self.jerk_weight) and self.jerk_weight > 0.0):
+            raise ParameterError("jerk_weight", self.jerk_weight, "a finite number > 0, or None")
         if self.com_correction not in ("model", "tracking"):
             raise ParameterError("com_correction", self.com_correction, "model or tracking")
+
+    @classmethod
+    def measured(cls, **changes: float) -> ControlParameters:
+        """The loop that replans from the measured state: gains 1, no correction nor drift integral."""
+        values = {"position_feedback": 1.0, "velocity_feedback": 1.0, "com_integral_time": 0.0,
+                  "com_drift_time": 0.0}
+        values.update(changes)
+        return cls(**values)
