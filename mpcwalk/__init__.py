@@ -44,7 +44,15 @@ from .errors import (
     VelocityCommandError,
 )
 from .params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
-from .sim import Disturbances, Push, SimulationParameters, SimulationResult, StabilizerParameters, simulate
+from .sim import (
+    ControlParameters,
+    Disturbances,
+    Push,
+    SimulationParameters,
+    SimulationResult,
+    StabilizerParameters,
+    simulate,
+)
 from .steps.arcs import arc, arc_centered
 from .steps.commands import CommandSession, parse_command, parse_script, run_script
 from .steps.footsteps import (
@@ -64,6 +72,7 @@ from .trajectory import CSV_COLUMNS, WalkTrajectory, read_csv
 __version__ = "0.1.0"
 
 __all__ = [
+    "ControlParameters",
     "Disturbances",
     "Push",
     "SimulationParameters",

@@ -29,6 +29,9 @@ def add_parser(commands) -> None:
                      metavar=("DX", "DY", "DZ"), help="simulated trunk CoM shift [m], trunk frame")
     sim.add_argument("--open-loop", action="store_true", help="replay the planned joint trajectory")
     sim.add_argument("--stabilizer", choices=("dcm", "none"), help="stabilizer (default: none)")
+    sim.add_argument("--replan-from", choices=("plan", "measured"), default="plan",
+                     help="state the generator's law sees: its plan (with the CoM corrections) or the "
+                          "measured CoM position and velocity (default %(default)s)")
     sim.add_argument("--settle-time", type=float, help="time simulated after the walk [s] (1.0)")
     sim.add_argument("--out", type=Path, help="record of the simulation (.npz)")
     sim.add_argument("--summary-json", nargs="?", const="-", metavar="FILE",
@@ -50,6 +53,7 @@ def command_sim(args: argparse.Namespace) -> int:
     )
     from ..sim.figure import plot_simulation, write_simulation_html  # noqa: PLC0415
     from ..sim.loop import DEFAULT_QP_SOLVER  # noqa: PLC0415
+    from ..sim.params import ControlParameters  # noqa: PLC0415
 
     check_output_flags(args, (".npz",))
     disturbances = Disturbances(pushes=tuple(Push.parse(text) for text in args.push),
@@ -65,8 +69,9 @@ def command_sim(args: argparse.Namespace) -> int:
     sim = SimulationParameters() if args.settle_time is None else \
         SimulationParameters(settle_time=args.settle_time)
     stabilizer = StabilizerParameters(kind=args.stabilizer) if args.stabilizer else None
+    control = ControlParameters.measured() if args.replan_from == "measured" else None
     result = simulate(plan, params, robot=args.robot, generator=args.generator, open_loop=args.open_loop,
-                      qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer,
+                      qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer, control=control,
                       progress=not args.no_progress, fit_to_robot=False)
     summary = dict(result.summary)
     with OutputFiles() as outputs:  # all files or none

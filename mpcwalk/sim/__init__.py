@@ -4,13 +4,14 @@ Needs the ``sim`` extra (``pip install 'mpcwalk[sim]'``: MuJoCo) and the ``whole
 """
 
 from .loop import simulate
-from .params import Disturbances, Push, SimulationParameters
+from .params import ControlParameters, Disturbances, Push, SimulationParameters
 from .result import SUMMARY_KEYS, SimulationResult
 from .setup import robot_walking_parameters, simulation_reference, standing_plan
 from .stabilizer import StabilizerParameters
 
 __all__ = [
     "SUMMARY_KEYS",
+    "ControlParameters",
     "Disturbances",
     "Push",
     "SimulationParameters",

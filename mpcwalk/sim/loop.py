@@ -51,12 +51,12 @@ from ..steps.footsteps import FootstepPlan
 from ..steps.reference import zmp_reference
 from .measurement import DelayedMeasurements, measure
 from .model import build_model, mujoco_module
+from .observer import TrackingLag
 from .params import ControlParameters, Disturbances, SimulationParameters
 from .recorder import Recorder
 from .result import SimulationResult
 from .setup import default_plan, robot_walking_parameters
 from .stabilizer import DcmStabilizer, StabilizerParameters
-from .observer import TrackingLag
 from .tracking import InverseDynamics, WholeBodyTracker
 
 #: QP back end of the loop when no QP settings are given (daqp with a persistent model: the
@@ -100,6 +100,7 @@ class LoopGenerator:
         self.failures: list[str] = []
 
     def start(self, com_xy: np.ndarray) -> Any:
+        """The generator's state at rest above ``com_xy`` [m]."""
         return self.streaming.initial_state(com_xy)
 
     def cycle(self, state: Any, observed: np.ndarray, reference: Any) -> tuple[Any, np.ndarray]:

@@ -1,0 +1,69 @@
+"""The README's replanning table: python docs/sim_replanning.py (a few minutes).
+
+Every case twice: the default loop (the generator on its own plan, the measured CoM entering through
+the model-error correction and the drift integral) and the loop that replans from the measured state
+(:meth:`mpcwalk.sim.params.ControlParameters.measured`: gains 1 on the innovation), on the default
+ground (contact time constant 20 ms) and on a stiffer one (5 ms).
+"""
+
+from __future__ import annotations
+
+from mpcwalk.com.pipeline import plan_from_steps, straight_steps
+from mpcwalk.sim import (
+    Disturbances,
+    Push,
+    SimulationParameters,
+    robot_walking_parameters,
+    simulate,
+    simulation_reference,
+)
+from mpcwalk.sim.params import ControlParameters
+
+
+def cell(result) -> str:
+    s = result.summary
+    if not s["upright"]:
+        return f"falls at {s['fall_time']:.2f} s"
+    return f"{s['com_error_final'] * 1e3:.1f} mm"
+
+
+def main() -> None:
+    params = robot_walking_parameters(None, "hrp2like")
+    reference = simulation_reference(None, None)
+    single = [p for p in reference.schedule.phases if p.kind.value == "single"][1]
+    middle = (single.start_sample + single.sample_count / 2) * params.sampling_period
+    push = Disturbances(pushes=(Push(middle, 0.0, 100.0, 0.1),))
+    straight = plan_from_steps(straight_steps(feet_spacing=params.feet_spacing), params)
+    heavy = Disturbances(trunk_mass_scale=1.1, trunk_com_offset=(0.02, 0.0, 0.0))
+    cases = {
+        "default walk, QP": dict(generator="qp"),
+        "default walk, preview": dict(generator="preview"),
+        "default walk, preview, R = 1e-4": dict(generator="preview", jerk_weight=1e-4),
+        "straight walk, trunk +10 % and CoM +2 cm, QP": dict(plan=straight, disturbances=heavy),
+        "lateral push 100 N 0.1 s mid single support, QP": dict(disturbances=push),
+        "same push, preview": dict(generator="preview", disturbances=push),
+        "same push, open loop": dict(disturbances=push, open_loop=True),
+        "Talos default walk, QP": dict(robot="talos"),
+        "G1 default walk, QP": dict(robot="g1"),
+    }
+    print("| case | default loop, 20 ms | replanning from the measured state, 20 ms "
+          "| default loop, 5 ms | replanning from the measured state, 5 ms |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for name, kwargs in cases.items():
+        kwargs = dict(kwargs)
+        jerk_weight = kwargs.pop("jerk_weight", None)
+        cells = []
+        for contact in (0.02, 0.005):
+            for control in (ControlParameters(jerk_weight=jerk_weight),
+                            ControlParameters.measured(jerk_weight=jerk_weight)):
+                if kwargs.get("open_loop") and control.position_feedback:
+                    cells.append("-")
+                    continue
+                result = simulate(control=control, sim=SimulationParameters(contact_time_constant=contact),
+                                  **kwargs)
+                cells.append(cell(result))
+        print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
