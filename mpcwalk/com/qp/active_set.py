@@ -33,6 +33,10 @@ from ...optional import import_optional
 from .affine import AffineCycle, CycleBuffers
 from .daqp_backend import daqp_status
 
+_NO_KEYS = np.zeros(0, dtype=np.int64)
+#: Neighbouring samples a violated polygon row brings into the subset (compiled path).
+REACH = 4
+
 #: DAQP's ``sense`` bits: active (used as warm start), and the lower bound for two-sided rows.
 ACTIVE, LOWER = 1, 2
 #: Key of the capture-point rows (``-(1 << 40) - edge``): the terminal rows keep their key.
@@ -95,6 +99,8 @@ class RowBuffers:
     sense: np.ndarray
     hessian: np.ndarray
     linear: np.ndarray
+    working: np.ndarray
+    member: np.ndarray
 
     @classmethod
     def allocate(cls, capacity: int, variables: int) -> RowBuffers:
@@ -103,7 +109,8 @@ class RowBuffers:
         return cls(np.zeros((capacity, variables)), np.zeros(capacity), np.zeros(capacity),
                    np.zeros(capacity, dtype=np.int64), np.zeros(capacity),
                    np.zeros((capacity, variables)), np.zeros(capacity), np.zeros(capacity),
-                   np.zeros(capacity, dtype=np.int32), hessian, np.zeros(variables))
+                   np.zeros(capacity, dtype=np.int32), hessian, np.zeros(variables),
+                   np.zeros(capacity, dtype=np.int64), np.zeros(capacity, dtype=np.int8))
 
     @property
     def capacity(self) -> int:
@@ -144,34 +151,58 @@ class DeviationResult:
 class DeviationSolver:
     """Constraint generation over DAQP's stateless ``solve`` (module docstring).
 
+    DAQP is called without a Hessian nor a linear term (``H = f = None``): it then solves the
+    least-distance problem ``min 1/2 |d|^2`` s.t. ``l <= A d <= u`` directly, without the
+    Cholesky factorisation of an identity Hessian (15 us of a 20 us call at 160 variables).
+    The result is checked independently of DAQP all the same.
+
     Args:
         eps_abs: DAQP's primal tolerance, and the violation above which a row joins the subset.
         max_iter: DAQP's iteration limit per solve.
         residual_tolerance: Tolerance of the independent check (violation [m], stationarity).
+        reach: Compiled path: a violated polygon row brings the same edge at up to this many
+            neighbouring constrained samples of its phase into the subset
+            (:func:`~mpcwalk.com.qp.working_set.grow`).
     """
 
     name = "daqp"
 
-    def __init__(self, eps_abs: float, max_iter: int, residual_tolerance: float):
+    def __init__(self, eps_abs: float, max_iter: int, residual_tolerance: float,
+                 reach: int = REACH):
         #: ``daqp.solve`` (imported at the first solve; replaced in tests to inject failures).
         self.solve_function = None
         self.eps_abs, self.max_iter, self.tolerance = eps_abs, max_iter, residual_tolerance
+        self.reach = reach
         self.active_keys = np.zeros(0, dtype=np.int64)
         self.active_signs = np.zeros(0)
+        self._residuals = np.zeros(3)
 
     def reset(self) -> None:
         """Forget the previous active set."""
         self.active_keys = np.zeros(0, dtype=np.int64)
+        self.active_signs = np.zeros(0)
+
+    def _daqp(self, buffers: RowBuffers, size: int):
+        """One DAQP solve of the subset's first ``size`` rows: ``(d, lam, exit flag, iterations)``."""
+        if self.solve_function is None:
+            self.solve_function = import_optional("daqp", "daqp", "solvers").solve
+        hessian, linear = (None, None) if size else (buffers.hessian, buffers.linear)
+        x, _, exitflag, info = self.solve_function(
+            hessian, linear, buffers.sub_rows[:size], buffers.sub_upper[:size],
+            buffers.sub_lower[:size], buffers.sense[:size], primal_tol=self.eps_abs,
+            iter_limit=self.max_iter)
+        return x, info["lam"], exitflag, int(info["iterations"])
 
     def solve(self, buffers: RowBuffers, total: int, warm: bool, ops=None) -> DeviationResult:
         """Solve the deviation QP of the ``total`` rows of the index space in ``buffers``.
 
-        ``ops`` evaluates ``C d`` (``values(d, out)``) and copies a working subset's rows
-        (``subset(indices, out)``) without forming ``C`` (the compiled kernels); None uses the
-        rows written in ``buffers.rows``.
+        ``ops`` is the compiled row operator (:class:`~mpcwalk.com.qp.fast.FastCycle`: its
+        :meth:`operator` arrays, ``C`` never formed), used by the compiled loop of
+        :mod:`mpcwalk.com.qp.working_set`; None runs the numpy reference loop on the rows written
+        in ``buffers.rows``.
         """
-        if self.solve_function is None:
-            self.solve_function = import_optional("daqp", "daqp", "solvers").solve
+        if ops is not None:
+            return self._solve_compiled(buffers, total, warm, ops)
         rows, upper, lower = buffers.rows[:total], buffers.upper[:total], buffers.lower[:total]
         tolerance = self.eps_abs
         subset = (upper < tolerance) | (lower > -tolerance)
@@ -181,20 +212,15 @@ class DeviationSolver:
             previous = np.isin(keys, self.active_keys)
             if previous.any():
                 subset |= previous
-                order = np.argsort(self.active_keys)
-                where = np.searchsorted(self.active_keys, keys[previous], sorter=order)
-                signs = self.active_signs[order[np.minimum(where, len(order) - 1)]]
+                where = np.searchsorted(self.active_keys, keys[previous])
+                signs = self.active_signs[np.minimum(where, len(self.active_keys) - 1)]
                 sense_of = dict(zip(np.flatnonzero(previous).tolist(), signs.tolist()))
         working = np.flatnonzero(subset)
         iterations = 0
         values = buffers.values[:total]
         for _ in range(total + 1):
             size = len(working)
-            sub_rows = buffers.sub_rows[:size]
-            if ops is None:
-                np.take(buffers.rows, working, axis=0, out=sub_rows)
-            else:
-                ops.subset(working, sub_rows)
+            np.take(buffers.rows, working, axis=0, out=buffers.sub_rows[:size])
             np.take(buffers.upper, working, out=buffers.sub_upper[:size])
             np.take(buffers.lower, working, out=buffers.sub_lower[:size])
             sense = buffers.sense[:size]
@@ -203,25 +229,49 @@ class DeviationSolver:
                 sign = sense_of.get(row)
                 if sign is not None:
                     sense[position] = ACTIVE | (LOWER if sign < 0 else 0)
-            x, _, exitflag, info = self.solve_function(
-                buffers.hessian, buffers.linear, sub_rows, buffers.sub_upper[:size],
-                buffers.sub_lower[:size], sense, primal_tol=self.eps_abs, iter_limit=self.max_iter)
-            iterations += int(info["iterations"])
+            x, lam, exitflag, used = self._daqp(buffers, size)
+            iterations += used
             d = np.asarray(x, dtype=float)
             status = daqp_status(exitflag)
             if exitflag != 1:
                 return self._failed(status, f"status {status}", iterations)
-            if ops is None:
-                np.dot(rows, d, out=values)
-            else:
-                ops.values(d, values)
+            np.dot(rows, d, out=values)
             violated = np.flatnonzero((values - upper > tolerance) | (lower - values > tolerance))
             if not len(violated):
-                return self._check(buffers, total, working, d, np.asarray(info["lam"], float),
+                return self._check(buffers, total, working, d, np.asarray(lam, float),
                                    status, iterations)
-            sense_of = {row: sign for row, sign in zip(working.tolist(), np.sign(info["lam"]).tolist())
+            sense_of = {row: sign for row, sign in zip(working.tolist(), np.sign(lam).tolist())
                         if sign}
             working = np.union1d(working, violated)
+        return self._failed("DAQP_SUBSET_LIMIT", "constraint generation did not settle", iterations)
+
+    def _solve_compiled(self, buffers: RowBuffers, total: int, warm: bool, ops) -> DeviationResult:
+        """The loop of :mod:`mpcwalk.com.qp.working_set`: one compiled call per round."""
+        from . import working_set
+
+        b = buffers
+        active = self.active_keys if warm else _NO_KEYS
+        operator = ops.operator()
+        size = working_set.start_working(total, b.upper, b.lower, self.eps_abs, active,
+                                         self.active_signs, ops.sample, operator[0], operator[2],
+                                         operator[4].shape[1], ops.affine.samples_per_period,
+                                         ops.affine.period_count, operator[8], b.member,
+                                         b.working, b.sense, b.sub_upper, b.sub_lower)
+        working_set.gather(b.working, 0, size, *operator[:-1], b.sub_rows)
+        iterations, residuals = 0, self._residuals
+        for _ in range(total + 1):
+            x, lam, exitflag, used = self._daqp(b, size)
+            iterations += used
+            if exitflag != 1:
+                status = daqp_status(exitflag)
+                return self._failed(status, f"status {status}", iterations)
+            grown = working_set.grow(x, lam, size, total, b.values, b.upper, b.lower, self.eps_abs,
+                                     self.reach, b.member, b.working, b.sense, b.sub_upper,
+                                     b.sub_lower, b.sub_rows, *operator, residuals)
+            if grown == size:
+                return self._result(b, size, x, lam, float(residuals[0]), float(residuals[1]),
+                                    float(residuals[2]), iterations)
+            size = grown
         return self._failed("DAQP_SUBSET_LIMIT", "constraint generation did not settle", iterations)
 
     def _failed(self, status: str, reason: str, iterations: int) -> DeviationResult:
@@ -242,20 +292,29 @@ class DeviationSolver:
         gap_upper = np.where(lam > 0, np.abs(upper[working] - value), 0.0)
         gap_lower = np.where(lam < 0, np.abs(value - lower[working]), 0.0)
         complementarity = float(max(gap_upper.max(initial=0.0), gap_lower.max(initial=0.0)))
+        buffers.working[: len(working)] = working
+        return self._result(buffers, len(working), d, lam, primal, dual, complementarity,
+                            iterations)
+
+    def _result(self, buffers: RowBuffers, size: int, d: np.ndarray, lam: np.ndarray,
+                primal: float, dual: float, complementarity: float,
+                iterations: int) -> DeviationResult:
+        """The checked result: rejected if a residual exceeds the tolerance."""
         tolerance = self.tolerance
         reason = ""
-        if primal > tolerance:
+        if not primal <= tolerance:  # NaN fails too
             reason = f"constraint violation {primal:.3g} > {tolerance:g}"
-        elif dual > tolerance:
+        elif not dual <= tolerance:
             reason = f"stationarity residual {dual:.3g} > {tolerance:g}"
-        elif complementarity > tolerance:
+        elif not complementarity <= tolerance:
             reason = f"active row off its bound by {complementarity:.3g} > {tolerance:g}"
-        active = lam != 0
-        keys = buffers.keys[working][active]
-        return DeviationResult(not reason, d, status, reason, iterations, keys, np.sign(lam[active]),
-                               primal, dual)
+        active = np.flatnonzero(lam)
+        keys = buffers.keys[buffers.working[active]]
+        order = np.argsort(keys)
+        return DeviationResult(not reason, d, "DAQP_SOLVED", reason, iterations, keys[order],
+                               np.sign(lam[active])[order], primal, dual)
 
     def keep(self, result: DeviationResult) -> None:
-        """Remember the active set of a kept result for the next warm start."""
+        """Remember the active set of a kept result for the next warm start (sorted keys)."""
         self.active_keys, self.active_signs = result.active_keys, result.active_signs
 

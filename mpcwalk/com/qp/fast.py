@@ -98,6 +98,8 @@ class FastCycle:
             return self._total
         a, b, r = self.affine, self.buffers, self.rows
         self._normals = normals
+        #: The cycle's first sample (the row keys are absolute: ``sample + step``).
+        self.sample = sample
         if self._kernels is not None:
             self._total = int(self._kernels.fill_bounds(
                 sample, b.steps, b.slack, b.acceleration_slack, b.capture_slack, int(b.scalars[0]),
@@ -122,6 +124,18 @@ class FastCycle:
                                   a.acceleration_input, a.capture_input, a.bounds_acceleration,
                                   out)
 
+    def operator(self) -> tuple:
+        """The arrays of the compiled row operator of the evaluated cycle (``C`` never formed).
+
+        ``(steps, phases, count, end_phase, normals, zmp_input, acceleration_input,
+        capture_input, with_acceleration, with_capture)``, as
+        :func:`~mpcwalk.com.qp.working_set.grow` takes them.
+        """
+        a, b = self.affine, self.buffers
+        return (b.steps, b.phases, int(b.scalars[0]), int(b.scalars[2]), self._normals,
+                a.zmp_input, a.acceleration_input, a.capture_input, a.bounds_acceleration,
+                a.capture_point)
+
     def solve_rows(self, sample: int, normals: np.ndarray, warm: bool) -> DeviationResult:
         """The deviation QP of the evaluated cycle, solved by DAQP (warm or cold)."""
         total = self.fill_rows(sample, normals)
@@ -130,6 +144,12 @@ class FastCycle:
     def apply(self, result: DeviationResult, com_state: np.ndarray, previous_jerk: np.ndarray) -> None:
         """Move the buffers' optimum by a solved deviation (variables, jerks, rollout)."""
         b, a = self.buffers, self.affine
+        if self._kernels is not None:
+            from .working_set import apply_deviation
+
+            apply_deviation(result.deviation, a.jerk_input, a.fine_from_state, a.fine_from_jerk,
+                            com_state, b.variables, b.jerks, b.fine)
+            return
         n = a.period_count
         d = result.deviation.reshape(2, n).T  # (N, 2)
         b.variables += d

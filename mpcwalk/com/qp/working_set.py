@@ -1,0 +1,251 @@
+"""Constraint generation on the deviation QP, compiled: the working subset and its check.
+
+The deviation QP of :mod:`mpcwalk.com.qp.active_set` (``min 1/2 |d|^2`` s.t.
+``l - C w* <= C d <= u - C w*``) is handed to DAQP as a *working subset* of its rows, grown until
+no row of the whole problem is violated. Each round of that loop used to be a dozen numpy calls
+(a few microseconds each); here every round is one call of :func:`grow`, between two
+``daqp.solve`` calls:
+
+1. :func:`start_working`: the rows violated or active at ``d = 0`` (slack below the tolerance),
+   plus the rows whose key was active in the previous cycle (DAQP's ``sense`` marks them
+   active, on the side of their previous multiplier), copied into the subset's buffers.
+2. DAQP solves the subset.
+3. :func:`grow` evaluates ``C d`` on every row of the index space (``C`` never formed,
+   :func:`~mpcwalk.com.qp.kernels.row_values`), sets the subset's ``sense`` from DAQP's
+   multipliers (the next solve starts from this active set), and appends every violated row. A
+   violated polygon row brings along the same edge at the other constrained samples of its
+   support phase, up to ``reach`` samples away: the ZMP that one active row pushes back tends
+   to leave the polygon by the same edge next to it, and each round saved is a DAQP call.
+4. When no row is violated, :func:`grow` returns the check of the result: largest violation
+   over every row, stationarity ``|d + C_W^T lambda|_inf`` (relative to
+   ``max(1, |d|_inf, |lambda|_inf)``) and complementarity (an active row off its bound).
+
+The numpy loop of :class:`~mpcwalk.com.qp.active_set.DeviationSolver` (``kernel='numpy'``) is
+the reference; tests/test_qp_fast.py checks both against proxsuite and casadi.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .kernels import row_values
+
+#: DAQP's ``sense`` bits: active (a warm start), and the lower bound of a two-sided row.
+ACTIVE, LOWER = 1, 2
+#: Key of the first capture-point row (:data:`mpcwalk.com.qp.active_set.CAPTURE_KEY`).
+CAPTURE_KEY = -(1 << 40)
+
+
+@njit(cache=True, nogil=True)
+def gather(indices, first, size, steps, phases, count, end_phase, normals, zmp_input,
+           acceleration_input, capture_input, with_acceleration, rows):  # pragma: no cover
+    """Write the rows ``indices[first:size]`` of the index space into ``rows[first:size]``.
+
+    Index space (:func:`mpcwalk.com.qp.active_set.fill_rows_numpy`): ZMP rows ``s E + e``,
+    then the x and y acceleration rows, then the capture-point rows.
+    """
+    n = zmp_input.shape[1]
+    edges = normals.shape[1]
+    zmp_rows = count * edges
+    for position in range(first, size):
+        index = indices[position]
+        for c in range(2 * n):
+            rows[position, c] = 0.0
+        if index < zmp_rows:
+            s, e = index // edges, index % edges
+            row, phase = steps[s] - 1, phases[s]
+            nx, ny = normals[phase, e, 0], normals[phase, e, 1]
+            for c in range(n):
+                rows[position, c] = nx * zmp_input[row, c]
+                rows[position, n + c] = ny * zmp_input[row, c]
+            continue
+        index -= zmp_rows
+        if with_acceleration:
+            if index < 2 * n:
+                a, i = index // n, index % n
+                for c in range(n):
+                    rows[position, a * n + c] = acceleration_input[i, c]
+                continue
+            index -= 2 * n
+        for c in range(n):
+            rows[position, c] = normals[end_phase, index, 0] * capture_input[c]
+            rows[position, n + c] = normals[end_phase, index, 1] * capture_input[c]
+
+
+@njit(cache=True, nogil=True)
+def _row_of_key(key, sample, steps, count, edges, period_samples, period_count,
+                with_acceleration, total):  # pragma: no cover - compiled
+    """Row of this cycle's index space with ``key``, or -1 (keys of
+    :func:`~mpcwalk.com.qp.kernels.fill_bounds`)."""
+    zmp_rows = count * edges
+    if key >= 0:  # polygon row (k + j) * 16 + e
+        step, edge = key // 16 - sample, key % 16
+        if edge >= edges:
+            return -1
+        low, high = 0, count  # steps[:count] is sorted
+        while low < high:
+            middle = (low + high) // 2
+            if steps[middle] < step:
+                low = middle + 1
+            else:
+                high = middle
+        if low < count and steps[low] == step:
+            return low * edges + edge
+        return -1
+    if key > CAPTURE_KEY:  # acceleration row -((k + i m) * 2 + axis) - 1, i = 1 .. N
+        if not with_acceleration:
+            return -1
+        code = -key - 1
+        offset, axis = code // 2 - sample, code % 2
+        if offset <= 0 or offset % period_samples:
+            return -1
+        i = offset // period_samples - 1
+        if i >= period_count:
+            return -1
+        return zmp_rows + axis * period_count + i
+    row = zmp_rows + (2 * period_count if with_acceleration else 0) + (CAPTURE_KEY - key)
+    return row if row < total else -1
+
+
+@njit(cache=True, nogil=True)
+def start_working(total, upper, lower, tolerance, active_keys, active_signs, sample, steps, count,
+                  edges, period_samples, period_count, with_acceleration, member, working, sense,
+                  sub_upper, sub_lower):  # pragma: no cover - compiled
+    """The first working subset: previous active rows, then rows violated or active at ``d = 0``.
+
+    Every previous active key is mapped back to its row of this cycle's index space
+    (:func:`_row_of_key`; keys that are no row of this cycle are dropped), marked active in
+    ``sense`` on its multiplier's side. Writes ``member`` (1 for rows of the subset),
+    ``working``, ``sense``, ``sub_upper``, ``sub_lower``; returns the size.
+    """
+    for r in range(total):
+        member[r] = 0
+    size = 0
+    for a in range(active_keys.shape[0]):
+        r = _row_of_key(active_keys[a], sample, steps, count, edges, period_samples,
+                        period_count, with_acceleration, total)
+        if r < 0 or member[r]:
+            continue
+        if active_signs[a] < 0 and lower[r] > -np.inf:
+            flag = ACTIVE | LOWER
+        elif active_signs[a] > 0 and upper[r] < np.inf:
+            flag = ACTIVE
+        else:
+            continue
+        member[r] = 1
+        working[size], sense[size] = r, flag
+        sub_upper[size], sub_lower[size] = upper[r], lower[r]
+        size += 1
+    for r in range(total):
+        if not member[r] and (upper[r] < tolerance or lower[r] > -tolerance):
+            member[r] = 1
+            working[size], sense[size] = r, 0
+            sub_upper[size], sub_lower[size] = upper[r], lower[r]
+            size += 1
+    return size
+
+
+@njit(cache=True, nogil=True)
+def _append(r, size, upper, lower, member, working, sense, sub_upper,
+            sub_lower):  # pragma: no cover - compiled
+    member[r] = 1
+    working[size], sense[size] = r, 0
+    sub_upper[size], sub_lower[size] = upper[r], lower[r]
+    return size + 1
+
+
+@njit(cache=True, nogil=True)
+def grow(d, lam, size, total, values, upper, lower, tolerance, reach, member, working, sense,
+         sub_upper, sub_lower, sub_rows, steps, phases, count, end_phase, normals, zmp_input,
+         acceleration_input, capture_input, with_acceleration, with_capture,
+         residuals):  # pragma: no cover - compiled
+    """After a DAQP solve of the subset: append the violated rows, or check the result.
+
+    Returns:
+        The new size of the subset; if it did not grow, ``residuals`` holds ``(largest
+        violation, relative stationarity residual, complementarity gap)``.
+    """
+    row_values(d, steps, phases, count, end_phase, normals, zmp_input, acceleration_input,
+               capture_input, with_acceleration, with_capture, values)
+    for p in range(size):
+        if lam[p] > 0.0:
+            sense[p] = ACTIVE
+        elif lam[p] < 0.0:
+            sense[p] = ACTIVE | LOWER
+        else:
+            sense[p] = 0
+    edges = normals.shape[1]
+    zmp_rows = count * edges
+    grown = size
+    primal = 0.0
+    for r in range(total):
+        excess = max(values[r] - upper[r], lower[r] - values[r])
+        primal = max(primal, excess)
+        if excess <= tolerance or member[r]:
+            continue
+        grown = _append(r, grown, upper, lower, member, working, sense, sub_upper, sub_lower)
+        if r < zmp_rows and reach > 0:  # the same edge at the phase's neighbouring samples
+            s, e = r // edges, r % edges
+            phase = phases[s]
+            t = s - 1
+            while t >= 0 and s - t <= reach and phases[t] == phase:
+                other = t * edges + e
+                if not member[other] and upper[other] < np.inf:
+                    grown = _append(other, grown, upper, lower, member, working, sense,
+                                    sub_upper, sub_lower)
+                t -= 1
+            t = s + 1
+            while t < count and t - s <= reach and phases[t] == phase:
+                other = t * edges + e
+                if not member[other] and upper[other] < np.inf:
+                    grown = _append(other, grown, upper, lower, member, working, sense,
+                                    sub_upper, sub_lower)
+                t += 1
+    if grown > size:
+        gather(working, size, grown, steps, phases, count, end_phase, normals, zmp_input,
+               acceleration_input, capture_input, with_acceleration, sub_rows)
+        return grown
+    variables = d.shape[0]
+    scale = 1.0
+    for c in range(variables):
+        scale = max(scale, abs(d[c]))
+    for p in range(size):
+        scale = max(scale, abs(lam[p]))
+    dual = 0.0
+    for c in range(variables):
+        value = d[c]
+        for p in range(size):
+            value += sub_rows[p, c] * lam[p]
+        dual = max(dual, abs(value))
+    gap = 0.0
+    for p in range(size):
+        r = working[p]
+        if lam[p] > 0.0:
+            gap = max(gap, abs(upper[r] - values[r]))
+        elif lam[p] < 0.0:
+            gap = max(gap, abs(values[r] - lower[r]))
+    residuals[0], residuals[1], residuals[2] = primal, dual / scale, gap
+    return size
+
+
+@njit(cache=True, nogil=True)
+def apply_deviation(d, jerk_input, fine_from_state, fine_from_jerk, com_state, variables, jerks,
+                    fine):  # pragma: no cover - compiled
+    """Move the optimum by ``d`` (x then y): variables, jerks ``+= T L^{-T} d``, the rollout."""
+    n = variables.shape[0]
+    for axis in range(2):
+        for i in range(n):
+            variables[i, axis] += d[axis * n + i]
+        for i in range(n):
+            value = 0.0
+            for c in range(n):
+                value += jerk_input[i, c] * d[axis * n + c]
+            jerks[i, axis] += value
+    for j in range(fine_from_state.shape[0]):
+        for a in range(3):
+            for axis in range(2):
+                value = fine_from_jerk[j, a] * jerks[0, axis]
+                for b in range(3):
+                    value += fine_from_state[j, a, b] * com_state[b, axis]
+                fine[j, a, axis] = value
