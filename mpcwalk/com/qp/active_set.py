@@ -101,6 +101,7 @@ class RowBuffers:
     linear: np.ndarray
     working: np.ndarray
     member: np.ndarray
+    deviation: np.ndarray
 
     @classmethod
     def allocate(cls, capacity: int, variables: int) -> RowBuffers:
@@ -110,7 +111,8 @@ class RowBuffers:
                    np.zeros(capacity, dtype=np.int64), np.zeros(capacity),
                    np.zeros((capacity, variables)), np.zeros(capacity), np.zeros(capacity),
                    np.zeros(capacity, dtype=np.int32), hessian, np.zeros(variables),
-                   np.zeros(capacity, dtype=np.int64), np.zeros(capacity, dtype=np.int8))
+                   np.zeros(capacity, dtype=np.int64), np.zeros(capacity, dtype=np.int8),
+                   np.zeros(variables))
 
     @property
     def capacity(self) -> int:
@@ -266,11 +268,12 @@ class DeviationSolver:
                 status = daqp_status(exitflag)
                 return self._failed(status, f"status {status}", iterations)
             grown = working_set.grow(x, lam, size, total, b.values, b.upper, b.lower, self.eps_abs,
-                                     self.reach, b.member, b.working, b.sense, b.sub_upper,
-                                     b.sub_lower, b.sub_rows, *operator, residuals)
+                                     self.tolerance, self.reach, b.member, b.working, b.sense, b.sub_upper,
+                                     b.sub_lower, b.sub_rows, *operator, ops.gram, b.deviation,
+                                     residuals)
             if grown == size:
-                return self._result(b, size, x, lam, float(residuals[0]), float(residuals[1]),
-                                    float(residuals[2]), iterations)
+                return self._result(b, size, b.deviation.copy(), lam, float(residuals[0]),
+                                    float(residuals[1]), float(residuals[2]), iterations)
             size = grown
         return self._failed("DAQP_SUBSET_LIMIT", "constraint generation did not settle", iterations)
 
@@ -302,10 +305,10 @@ class DeviationSolver:
         """The checked result: rejected if a residual exceeds the tolerance."""
         tolerance = self.tolerance
         reason = ""
-        if not primal <= tolerance:  # NaN fails too
-            reason = f"constraint violation {primal:.3g} > {tolerance:g}"
-        elif not dual <= tolerance:
+        if not dual <= tolerance:  # NaN fails too
             reason = f"stationarity residual {dual:.3g} > {tolerance:g}"
+        elif not primal <= tolerance:
+            reason = f"constraint violation {primal:.3g} > {tolerance:g}"
         elif not complementarity <= tolerance:
             reason = f"active row off its bound by {complementarity:.3g} > {tolerance:g}"
         active = np.flatnonzero(lam)

@@ -46,6 +46,14 @@ class FastCycle:
             self._compiled, self._kernels = kernels.CompiledEvaluator(affine), kernels
         else:
             self._compiled, self._kernels = None, None
+        #: Gram matrix ``B B^T`` of the rows' basis (ZMP at every fine step, accelerations, capture
+        #: point), for the check of :func:`~mpcwalk.com.qp.working_set.grow` when ``N > m + 1``
+        #: (then it can cost less than ``C d``); empty otherwise.
+        self.gram = np.zeros((0, 0))
+        if self._kernels is not None and affine.period_count > affine.samples_per_period + 1:
+            basis = np.vstack([affine.zmp_input, affine.acceleration_input,
+                               affine.capture_input[None]])
+            self.gram = np.ascontiguousarray(basis @ basis.T)
         #: Whether a cycle whose unconstrained optimum satisfies every row skips the solver.
         self.shortcut = qp_params.unconstrained_shortcut and not affine.has_equalities
         self.tolerance = qp_params.eps_abs

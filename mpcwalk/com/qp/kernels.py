@@ -16,8 +16,13 @@ from numba import njit
 
 from .affine import AffineCycle, CycleBuffers
 
+#: LLVM may reassociate sums and fuse multiply-adds, so that the dot products vectorise; no
+#: assumption on NaN or infinity (padding rows have infinite bounds). The sums then differ
+#: from numpy's in the last bits only (the kernels agree with the reference to 1e-12).
+FASTMATH = {"reassoc", "contract"}
 
-@njit(cache=True, nogil=True)
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variables_constant,
               zmp, zmp_constant, acceleration, acceleration_constant, capture, capture_constant,
               jerks, jerks_constant, fine_from_state, fine_from_jerk, grid, flags, numbers,
@@ -37,14 +42,17 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
     for i in range(n + 1):
         row = min(sample + m * i, last)
         q[4 + i, 0], q[4 + i, 1] = zmp_reference[row, 0], zmp_reference[row, 1]
+    qx, qy = np.empty(inputs), np.empty(inputs)  # contiguous columns of q: the dots vectorise
+    for c in range(inputs):
+        qx[c], qy[c] = q[c, 0], q[c, 1]
     for i in range(n):
         a0, a1, b0, b1 = variables_constant[i, 0], variables_constant[i, 1], jerks_constant[i, 0], (
             jerks_constant[i, 1])
         for c in range(inputs):
-            a0 += variables[i, c] * q[c, 0]
-            a1 += variables[i, c] * q[c, 1]
-            b0 += jerks[i, c] * q[c, 0]
-            b1 += jerks[i, c] * q[c, 1]
+            a0 += variables[i, c] * qx[c]
+            a1 += variables[i, c] * qy[c]
+            b0 += jerks[i, c] * qx[c]
+            b1 += jerks[i, c] * qy[c]
         out_variables[i, 0], out_variables[i, 1] = a0, a1
         out_jerks[i, 0], out_jerks[i, 1] = b0, b1
     for j in range(m):
@@ -119,8 +127,8 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
         out_phases[s] = phase
         z0, z1 = zmp_constant[step - 1, 0], zmp_constant[step - 1, 1]
         for c in range(inputs):
-            z0 += zmp[step - 1, c] * q[c, 0]
-            z1 += zmp[step - 1, c] * q[c, 1]
+            z0 += zmp[step - 1, c] * qx[c]
+            z1 += zmp[step - 1, c] * qy[c]
         out_zmp[s, 0], out_zmp[s, 1] = z0, z1
         for e in range(edges):
             value = offsets[phase, e] - margin
@@ -133,8 +141,8 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
         for i in range(n):
             a0, a1 = acceleration_constant[i, 0], acceleration_constant[i, 1]
             for c in range(inputs):
-                a0 += acceleration[i, c] * q[c, 0]
-                a1 += acceleration[i, c] * q[c, 1]
+                a0 += acceleration[i, c] * qx[c]
+                a1 += acceleration[i, c] * qy[c]
             out_acceleration_slack[0, i, 0], out_acceleration_slack[0, i, 1] = limit - a0, limit - a1
             out_acceleration_slack[1, i, 0], out_acceleration_slack[1, i, 1] = a0 + limit, a1 + limit
             smallest = min(smallest, limit - a0, limit - a1, a0 + limit, a1 + limit)
@@ -142,8 +150,8 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
     if capture_point:
         c0, c1 = capture_constant[0], capture_constant[1]
         for c in range(inputs):
-            c0 += capture[c] * q[c, 0]
-            c1 += capture[c] * q[c, 1]
+            c0 += capture[c] * qx[c]
+            c1 += capture[c] * qy[c]
         for e in range(edges):
             value = (offsets[end_phase, e] - margin - normals[end_phase, e, 0] * c0
                      - normals[end_phase, e, 1] * c1)
@@ -211,7 +219,7 @@ def fill_bounds(sample, steps, slack, acceleration_slack, capture_slack, count, 
     return r
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def row_values(d, steps, phases, count, end_phase, normals, zmp_input, acceleration_input,
                capture_input, with_acceleration, with_capture, values):  # pragma: no cover
     """``C d`` of every row of the index space, without forming ``C``."""

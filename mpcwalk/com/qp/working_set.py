@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .kernels import row_values
+from .kernels import FASTMATH, row_values
 
 #: DAQP's ``sense`` bits: active (a warm start), and the lower bound of a two-sided row.
 ACTIVE, LOWER = 1, 2
@@ -156,18 +156,91 @@ def _append(r, size, upper, lower, member, working, sense, sub_upper,
 
 
 @njit(cache=True, nogil=True)
-def grow(d, lam, size, total, values, upper, lower, tolerance, reach, member, working, sense,
-         sub_upper, sub_lower, sub_rows, steps, phases, count, end_phase, normals, zmp_input,
-         acceleration_input, capture_input, with_acceleration, with_capture,
-         residuals):  # pragma: no cover - compiled
+def _basis(r, steps, phases, count, end_phase, normals, period_count, fine_count,
+           with_acceleration):  # pragma: no cover - compiled
+    """Row ``r`` of the index space as ``(basis row b, c_x, c_y)``: ``C_r = (c_x B_b, c_y B_b)``.
+
+    ``B`` stacks ``zmp_input`` (fine steps), ``acceleration_input`` and ``capture_input``.
+    """
+    edges = normals.shape[1]
+    zmp_rows = count * edges
+    if r < zmp_rows:
+        s, e = r // edges, r % edges
+        return steps[s] - 1, normals[phases[s], e, 0], normals[phases[s], e, 1]
+    r -= zmp_rows
+    if with_acceleration:
+        if r < 2 * period_count:
+            axis, i = r // period_count, r % period_count
+            return fine_count + i, 1.0 - axis, float(axis)
+        r -= 2 * period_count
+    return fine_count + period_count, normals[end_phase, r, 0], normals[end_phase, r, 1]
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _values_from_gram(lam, size, working, total, gram, steps, phases, count, end_phase, normals,
+                      period_count, fine_count, with_acceleration, values):
+    # pragma: no cover - compiled
+    """``C d`` for ``d = -C_W^T lambda`` from the Gram matrix ``B B^T``: ``2 |W| (N m + N + 1)``
+    multiply-adds instead of ``C``'s ``rows x 2 N``."""
+    bases = gram.shape[0]
+    along_x, along_y = np.zeros(bases), np.zeros(bases)  # B d_x, B d_y
+    for p in range(size):
+        b, cx, cy = _basis(working[p], steps, phases, count, end_phase, normals, period_count,
+                           fine_count, with_acceleration)
+        wx, wy = -lam[p] * cx, -lam[p] * cy
+        for c in range(bases):
+            along_x[c] += wx * gram[b, c]
+            along_y[c] += wy * gram[b, c]
+    for r in range(total):
+        b, cx, cy = _basis(r, steps, phases, count, end_phase, normals, period_count, fine_count,
+                           with_acceleration)
+        values[r] = cx * along_x[b] + cy * along_y[b]
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, reach, member,
+         working, sense, sub_upper, sub_lower, sub_rows, steps, phases, count, end_phase, normals,
+         zmp_input, acceleration_input, capture_input, with_acceleration, with_capture, gram,
+         deviation, residuals):  # pragma: no cover - compiled
     """After a DAQP solve of the subset: append the violated rows, or check the result.
+
+    The deviation is taken as ``d = -C_W^T lambda`` (``deviation``): the stationarity of the
+    least-distance problem then holds by construction, and DAQP's own primal ``x`` is compared
+    with it (the stationarity residual). ``C d`` is evaluated on every row of the index space,
+    from the Gram matrix ``gram`` of the rows' basis when that is cheaper (long horizons with
+    few active rows), else row by row.
 
     Returns:
         The new size of the subset; if it did not grow, ``residuals`` holds ``(largest
-        violation, relative stationarity residual, complementarity gap)``.
+        violation, relative stationarity residual, complementarity gap)``. A stationarity
+        residual above ``check_tolerance`` ends the loop at once (violation and gap NaN: not
+        evaluated).
     """
-    row_values(d, steps, phases, count, end_phase, normals, zmp_input, acceleration_input,
-               capture_input, with_acceleration, with_capture, values)
+    variables = x.shape[0]
+    for c in range(variables):
+        deviation[c] = 0.0
+    for p in range(size):
+        for c in range(variables):
+            deviation[c] -= sub_rows[p, c] * lam[p]
+    scale = 1.0
+    dual = 0.0
+    for c in range(variables):
+        scale = max(scale, abs(x[c]))
+        dual = max(dual, abs(x[c] - deviation[c]))
+    for p in range(size):
+        scale = max(scale, abs(lam[p]))
+    if not dual <= check_tolerance * scale:
+        residuals[0], residuals[1], residuals[2] = np.nan, dual / scale, np.nan
+        return size
+    period_count = zmp_input.shape[1]
+    fine_count = zmp_input.shape[0]
+    direct = count * variables + (variables * period_count if with_acceleration else 0)
+    if gram.shape[0] and 2 * size * gram.shape[0] < direct:
+        _values_from_gram(lam, size, working, total, gram, steps, phases, count, end_phase,
+                          normals, period_count, fine_count, with_acceleration, values)
+    else:
+        row_values(deviation, steps, phases, count, end_phase, normals, zmp_input,
+                   acceleration_input, capture_input, with_acceleration, with_capture, values)
     for p in range(size):
         if lam[p] > 0.0:
             sense[p] = ACTIVE
@@ -206,18 +279,6 @@ def grow(d, lam, size, total, values, upper, lower, tolerance, reach, member, wo
         gather(working, size, grown, steps, phases, count, end_phase, normals, zmp_input,
                acceleration_input, capture_input, with_acceleration, sub_rows)
         return grown
-    variables = d.shape[0]
-    scale = 1.0
-    for c in range(variables):
-        scale = max(scale, abs(d[c]))
-    for p in range(size):
-        scale = max(scale, abs(lam[p]))
-    dual = 0.0
-    for c in range(variables):
-        value = d[c]
-        for p in range(size):
-            value += sub_rows[p, c] * lam[p]
-        dual = max(dual, abs(value))
     gap = 0.0
     for p in range(size):
         r = working[p]
@@ -229,7 +290,7 @@ def grow(d, lam, size, total, values, upper, lower, tolerance, reach, member, wo
     return size
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def apply_deviation(d, jerk_input, fine_from_state, fine_from_jerk, com_state, variables, jerks,
                     fine):  # pragma: no cover - compiled
     """Move the optimum by ``d`` (x then y): variables, jerks ``+= T L^{-T} d``, the rollout."""
