@@ -34,8 +34,15 @@ from .affine import AffineCycle, CycleBuffers
 from .daqp_backend import daqp_status
 
 _NO_KEYS = np.zeros(0, dtype=np.int64)
-#: Neighbouring samples a violated polygon row brings into the subset (compiled path).
-REACH = 4
+#: Compiled path: a polygon row violated after a solve brings the same edge at every other
+#: constrained sample of its support phase into the subset (a reach of that many samples).
+REACH = 1 << 20
+#: Compiled path: up to this many variables, a row violated at ``d = 0`` does so too. Measured
+#: on the constrained walks of :mod:`mpcwalk.bench.walks`: with 32 variables (the pushed walk,
+#: about 14 samples a phase) it saves DAQP rounds after a push (worst cycle 126 -> 90 us);
+#: with 160 (the seed-timing walk, 60 samples a phase, rows five times dearer) the larger
+#: subsets cost more than the rounds they save (constrained median 54 -> 83 us).
+WHOLE_PHASE_START_VARIABLES = 64
 
 #: DAQP's ``sense`` bits: active (used as warm start), and the lower bound for two-sided rows.
 ACTIVE, LOWER = 1, 2
@@ -102,6 +109,8 @@ class RowBuffers:
     working: np.ndarray
     member: np.ndarray
     deviation: np.ndarray
+    active_keys: np.ndarray
+    active_signs: np.ndarray
 
     @classmethod
     def allocate(cls, capacity: int, variables: int) -> RowBuffers:
@@ -112,7 +121,7 @@ class RowBuffers:
                    np.zeros((capacity, variables)), np.zeros(capacity), np.zeros(capacity),
                    np.zeros(capacity, dtype=np.int32), hessian, np.zeros(variables),
                    np.zeros(capacity, dtype=np.int64), np.zeros(capacity, dtype=np.int8),
-                   np.zeros(variables))
+                   np.zeros(variables), np.zeros(capacity, dtype=np.int64), np.zeros(capacity))
 
     @property
     def capacity(self) -> int:
@@ -162,22 +171,30 @@ class DeviationSolver:
         eps_abs: DAQP's primal tolerance, and the violation above which a row joins the subset.
         max_iter: DAQP's iteration limit per solve.
         residual_tolerance: Tolerance of the independent check (violation [m], stationarity).
-        reach: Compiled path: a violated polygon row brings the same edge at up to this many
-            neighbouring constrained samples of its phase into the subset
+        reach: Compiled path: a polygon row violated after a solve brings the same edge at up
+            to this many neighbouring constrained samples of its phase into the subset
             (:func:`~mpcwalk.com.qp.working_set.grow`).
+        start_reach: The same for the rows violated at ``d = 0`` (None: :data:`REACH` up to
+            :data:`WHOLE_PHASE_START_VARIABLES` variables, else 0).
     """
 
     name = "daqp"
 
     def __init__(self, eps_abs: float, max_iter: int, residual_tolerance: float,
-                 reach: int = REACH):
+                 reach: int = REACH, start_reach: int | None = None):
         #: ``daqp.solve`` (imported at the first solve; replaced in tests to inject failures).
         self.solve_function = None
         self.eps_abs, self.max_iter, self.tolerance = eps_abs, max_iter, residual_tolerance
-        self.reach = reach
+        self.reach, self._start_reach = reach, start_reach
         self.active_keys = np.zeros(0, dtype=np.int64)
         self.active_signs = np.zeros(0)
-        self._residuals = np.zeros(3)
+        self._residuals = np.zeros(4)
+
+    def start_reach(self, variables: int) -> int:
+        """The reach of the rows violated at ``d = 0`` on ``variables`` decision variables."""
+        if self._start_reach is not None:
+            return self._start_reach
+        return self.reach if variables <= WHOLE_PHASE_START_VARIABLES else 0
 
     def reset(self) -> None:
         """Forget the previous active set."""
@@ -249,16 +266,16 @@ class DeviationSolver:
 
     def _solve_compiled(self, buffers: RowBuffers, total: int, warm: bool, ops) -> DeviationResult:
         """The loop of :mod:`mpcwalk.com.qp.working_set`: one compiled call per round."""
-        from . import working_set
-
+        working_set = ops.working_set
         b = buffers
         active = self.active_keys if warm else _NO_KEYS
-        operator = ops.operator()
+        operator, affine = ops.operator(), ops.affine
         size = working_set.start_working(total, b.upper, b.lower, self.eps_abs, active,
                                          self.active_signs, ops.sample, operator[0], operator[2],
-                                         operator[4].shape[1], ops.affine.samples_per_period,
-                                         ops.affine.period_count, operator[8], b.member,
-                                         b.working, b.sense, b.sub_upper, b.sub_lower)
+                                         operator[4].shape[1], affine.samples_per_period,
+                                         affine.period_count, operator[8],
+                                         self.start_reach(len(b.deviation)), operator[1],
+                                         b.member, b.working, b.sense, b.sub_upper, b.sub_lower)
         working_set.gather(b.working, 0, size, *operator[:-1], b.sub_rows)
         iterations, residuals = 0, self._residuals
         for _ in range(total + 1):
@@ -268,12 +285,15 @@ class DeviationSolver:
                 status = daqp_status(exitflag)
                 return self._failed(status, f"status {status}", iterations)
             grown = working_set.grow(x, lam, size, total, b.values, b.upper, b.lower, self.eps_abs,
-                                     self.tolerance, self.reach, b.member, b.working, b.sense, b.sub_upper,
-                                     b.sub_lower, b.sub_rows, *operator, ops.gram, b.deviation,
-                                     residuals)
+                                     self.tolerance, self.reach, b.member, b.working, b.sense,
+                                     b.sub_upper, b.sub_lower, b.sub_rows, *operator, ops.gram,
+                                     ops.along, b.deviation, b.keys, b.active_keys,
+                                     b.active_signs, residuals)
             if grown == size:
-                return self._result(b, size, b.deviation.copy(), lam, float(residuals[0]),
-                                    float(residuals[1]), float(residuals[2]), iterations)
+                active = int(residuals[3])
+                return self._result(b.deviation.copy(), float(residuals[0]), float(residuals[1]),
+                                    float(residuals[2]), iterations, b.active_keys[:active].copy(),
+                                    b.active_signs[:active].copy())
             size = grown
         return self._failed("DAQP_SUBSET_LIMIT", "constraint generation did not settle", iterations)
 
@@ -295,14 +315,15 @@ class DeviationSolver:
         gap_upper = np.where(lam > 0, np.abs(upper[working] - value), 0.0)
         gap_lower = np.where(lam < 0, np.abs(value - lower[working]), 0.0)
         complementarity = float(max(gap_upper.max(initial=0.0), gap_lower.max(initial=0.0)))
-        buffers.working[: len(working)] = working
-        return self._result(buffers, len(working), d, lam, primal, dual, complementarity,
-                            iterations)
+        active = np.flatnonzero(lam)
+        keys = buffers.keys[working[active]]
+        order = np.argsort(keys)
+        return self._result(d, primal, dual, complementarity, iterations, keys[order],
+                            np.sign(lam[active])[order])
 
-    def _result(self, buffers: RowBuffers, size: int, d: np.ndarray, lam: np.ndarray,
-                primal: float, dual: float, complementarity: float,
-                iterations: int) -> DeviationResult:
-        """The checked result: rejected if a residual exceeds the tolerance."""
+    def _result(self, d: np.ndarray, primal: float, dual: float, complementarity: float,
+                iterations: int, keys: np.ndarray, signs: np.ndarray) -> DeviationResult:
+        """The checked result (active keys sorted): rejected if a residual exceeds the tolerance."""
         tolerance = self.tolerance
         reason = ""
         if not dual <= tolerance:  # NaN fails too
@@ -311,11 +332,8 @@ class DeviationSolver:
             reason = f"constraint violation {primal:.3g} > {tolerance:g}"
         elif not complementarity <= tolerance:
             reason = f"active row off its bound by {complementarity:.3g} > {tolerance:g}"
-        active = np.flatnonzero(lam)
-        keys = buffers.keys[buffers.working[active]]
-        order = np.argsort(keys)
-        return DeviationResult(not reason, d, "DAQP_SOLVED", reason, iterations, keys[order],
-                               np.sign(lam[active])[order], primal, dual)
+        return DeviationResult(not reason, d, "DAQP_SOLVED", reason, iterations, keys, signs,
+                               primal, dual)
 
     def keep(self, result: DeviationResult) -> None:
         """Remember the active set of a kept result for the next warm start (sorted keys)."""

@@ -41,11 +41,13 @@ class FastCycle:
         self.sampler = sampler
         self.kernel = qp_params.kernel
         if qp_params.kernel == "numba":
-            from . import kernels
+            from . import kernels, working_set
 
             self._compiled, self._kernels = kernels.CompiledEvaluator(affine), kernels
+            #: The compiled constraint-generation kernels (:mod:`mpcwalk.com.qp.working_set`).
+            self.working_set = working_set
         else:
-            self._compiled, self._kernels = None, None
+            self._compiled, self._kernels, self.working_set = None, None, None
         #: Gram matrix ``B B^T`` of the rows' basis (ZMP at every fine step, accelerations, capture
         #: point), for the check of :func:`~mpcwalk.com.qp.working_set.grow` when ``N > m + 1``
         #: (then it can cost less than ``C d``); empty otherwise.
@@ -54,6 +56,8 @@ class FastCycle:
             basis = np.vstack([affine.zmp_input, affine.acceleration_input,
                                affine.capture_input[None]])
             self.gram = np.ascontiguousarray(basis @ basis.T)
+        #: ``(2, len(gram))`` scratch of the Gram-matrix evaluation.
+        self.along = np.zeros((2, len(self.gram)))
         #: Whether a cycle whose unconstrained optimum satisfies every row skips the solver.
         self.shortcut = qp_params.unconstrained_shortcut and not affine.has_equalities
         self.tolerance = qp_params.eps_abs
@@ -153,10 +157,9 @@ class FastCycle:
         """Move the buffers' optimum by a solved deviation (variables, jerks, rollout)."""
         b, a = self.buffers, self.affine
         if self._kernels is not None:
-            from .working_set import apply_deviation
-
-            apply_deviation(result.deviation, a.jerk_input, a.fine_from_state, a.fine_from_jerk,
-                            com_state, b.variables, b.jerks, b.fine)
+            self.working_set.apply_deviation(result.deviation, a.jerk_input, a.fine_from_state,
+                                             a.fine_from_jerk, com_state, b.variables, b.jerks,
+                                             b.fine)
             return
         n = a.period_count
         d = result.deviation.reshape(2, n).T  # (N, 2)

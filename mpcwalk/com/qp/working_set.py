@@ -74,10 +74,50 @@ def gather(indices, first, size, steps, phases, count, end_phase, normals, zmp_i
 
 
 @njit(cache=True, nogil=True)
+def _append(r, size, upper, lower, member, working, sense, sub_upper,
+            sub_lower):  # pragma: no cover - compiled
+    member[r] = 1
+    working[size], sense[size] = r, 0
+    sub_upper[size], sub_lower[size] = upper[r], lower[r]
+    return size + 1
+
+
+@njit(cache=True, nogil=True)
+def _append_reaching(r, size, reach, edges, count, phases, upper, lower, member, working, sense,
+                     sub_upper, sub_lower):  # pragma: no cover - compiled
+    """Append row ``r``, and the same edge at up to ``reach`` neighbouring samples of its phase.
+
+    Only for a polygon row, and only the rows not in the subset yet.
+    """
+    size = _append(r, size, upper, lower, member, working, sense, sub_upper, sub_lower)
+    if r >= count * edges or reach <= 0:
+        return size
+    s, e = r // edges, r % edges
+    phase = phases[s]
+    t = s - 1
+    while t >= 0 and s - t <= reach and phases[t] == phase:
+        other = t * edges + e
+        if not member[other] and upper[other] < np.inf:
+            size = _append(other, size, upper, lower, member, working, sense, sub_upper,
+                           sub_lower)
+        t -= 1
+    t = s + 1
+    while t < count and t - s <= reach and phases[t] == phase:
+        other = t * edges + e
+        if not member[other] and upper[other] < np.inf:
+            size = _append(other, size, upper, lower, member, working, sense, sub_upper,
+                           sub_lower)
+        t += 1
+    return size
+
+
+@njit(cache=True, nogil=True)
 def _row_of_key(key, sample, steps, count, edges, period_samples, period_count,
                 with_acceleration, total):  # pragma: no cover - compiled
-    """Row of this cycle's index space with ``key``, or -1 (keys of
-    :func:`~mpcwalk.com.qp.kernels.fill_bounds`)."""
+    """Row of this cycle's index space with ``key``, or -1.
+
+    Keys of :func:`~mpcwalk.com.qp.kernels.fill_bounds`.
+    """
     zmp_rows = count * edges
     if key >= 0:  # polygon row (k + j) * 16 + e
         step, edge = key // 16 - sample, key % 16
@@ -110,8 +150,8 @@ def _row_of_key(key, sample, steps, count, edges, period_samples, period_count,
 
 @njit(cache=True, nogil=True)
 def start_working(total, upper, lower, tolerance, active_keys, active_signs, sample, steps, count,
-                  edges, period_samples, period_count, with_acceleration, member, working, sense,
-                  sub_upper, sub_lower):  # pragma: no cover - compiled
+                  edges, period_samples, period_count, with_acceleration, reach, phases, member,
+                  working, sense, sub_upper, sub_lower):  # pragma: no cover - compiled
     """The first working subset: previous active rows, then rows violated or active at ``d = 0``.
 
     Every previous active key is mapped back to its row of this cycle's index space
@@ -139,20 +179,9 @@ def start_working(total, upper, lower, tolerance, active_keys, active_signs, sam
         size += 1
     for r in range(total):
         if not member[r] and (upper[r] < tolerance or lower[r] > -tolerance):
-            member[r] = 1
-            working[size], sense[size] = r, 0
-            sub_upper[size], sub_lower[size] = upper[r], lower[r]
-            size += 1
+            size = _append_reaching(r, size, reach, edges, count, phases, upper, lower, member,
+                                    working, sense, sub_upper, sub_lower)
     return size
-
-
-@njit(cache=True, nogil=True)
-def _append(r, size, upper, lower, member, working, sense, sub_upper,
-            sub_lower):  # pragma: no cover - compiled
-    member[r] = 1
-    working[size], sense[size] = r, 0
-    sub_upper[size], sub_lower[size] = upper[r], lower[r]
-    return size + 1
 
 
 @njit(cache=True, nogil=True)
@@ -178,12 +207,18 @@ def _basis(r, steps, phases, count, end_phase, normals, period_count, fine_count
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _values_from_gram(lam, size, working, total, gram, steps, phases, count, end_phase, normals,
-                      period_count, fine_count, with_acceleration, values):
-    # pragma: no cover - compiled
-    """``C d`` for ``d = -C_W^T lambda`` from the Gram matrix ``B B^T``: ``2 |W| (N m + N + 1)``
-    multiply-adds instead of ``C``'s ``rows x 2 N``."""
+                      period_count, fine_count, with_acceleration, along,
+                      values):  # pragma: no cover - compiled
+    """``C d`` for ``d = -C_W^T lambda`` from the Gram matrix ``B B^T``.
+
+    ``2 |W| (N m + N + 1)`` multiply-adds instead of ``C``'s ``rows x 2 N``. ``along``
+    ``(2, N m + N + 1)`` receives ``B d_x`` and ``B d_y``.
+    """
     bases = gram.shape[0]
-    along_x, along_y = np.zeros(bases), np.zeros(bases)  # B d_x, B d_y
+    along_x, along_y = along[0], along[1]
+    for c in range(bases):
+        along_x[c] = 0.0
+        along_y[c] = 0.0
     for p in range(size):
         b, cx, cy = _basis(working[p], steps, phases, count, end_phase, normals, period_count,
                            fine_count, with_acceleration)
@@ -191,17 +226,33 @@ def _values_from_gram(lam, size, working, total, gram, steps, phases, count, end
         for c in range(bases):
             along_x[c] += wx * gram[b, c]
             along_y[c] += wy * gram[b, c]
-    for r in range(total):
-        b, cx, cy = _basis(r, steps, phases, count, end_phase, normals, period_count, fine_count,
-                           with_acceleration)
-        values[r] = cx * along_x[b] + cy * along_y[b]
+    edges = normals.shape[1]
+    r = 0
+    for s in range(count):
+        b, phase = steps[s] - 1, phases[s]
+        for e in range(edges):
+            values[r] = normals[phase, e, 0] * along_x[b] + normals[phase, e, 1] * along_y[b]
+            r += 1
+    if with_acceleration:
+        for axis in range(2):
+            source = along_x if axis == 0 else along_y
+            for i in range(period_count):
+                values[r] = source[fine_count + i]
+                r += 1
+    capture = fine_count + period_count
+    while r < total:
+        e = r - (total - edges)
+        values[r] = normals[end_phase, e, 0] * along_x[capture] + (
+            normals[end_phase, e, 1] * along_y[capture])
+        r += 1
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, reach, member,
          working, sense, sub_upper, sub_lower, sub_rows, steps, phases, count, end_phase, normals,
          zmp_input, acceleration_input, capture_input, with_acceleration, with_capture, gram,
-         deviation, residuals):  # pragma: no cover - compiled
+         along, deviation, keys, active_keys, active_signs,
+         residuals):  # pragma: no cover - compiled
     """After a DAQP solve of the subset: append the violated rows, or check the result.
 
     The deviation is taken as ``d = -C_W^T lambda`` (``deviation``): the stationarity of the
@@ -212,9 +263,10 @@ def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, 
 
     Returns:
         The new size of the subset; if it did not grow, ``residuals`` holds ``(largest
-        violation, relative stationarity residual, complementarity gap)``. A stationarity
-        residual above ``check_tolerance`` ends the loop at once (violation and gap NaN: not
-        evaluated).
+        violation, relative stationarity residual, complementarity gap, active rows)`` and the
+        first ``active rows`` entries of ``active_keys`` and ``active_signs`` the keys (sorted)
+        and multiplier signs of the rows with a nonzero multiplier. A stationarity residual
+        above ``check_tolerance`` ends the loop at once (violation and gap NaN: not evaluated).
     """
     variables = x.shape[0]
     for c in range(variables):
@@ -230,14 +282,14 @@ def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, 
     for p in range(size):
         scale = max(scale, abs(lam[p]))
     if not dual <= check_tolerance * scale:
-        residuals[0], residuals[1], residuals[2] = np.nan, dual / scale, np.nan
+        residuals[0], residuals[1], residuals[2], residuals[3] = np.nan, dual / scale, np.nan, 0.0
         return size
     period_count = zmp_input.shape[1]
     fine_count = zmp_input.shape[0]
     direct = count * variables + (variables * period_count if with_acceleration else 0)
     if gram.shape[0] and 2 * size * gram.shape[0] < direct:
         _values_from_gram(lam, size, working, total, gram, steps, phases, count, end_phase,
-                          normals, period_count, fine_count, with_acceleration, values)
+                          normals, period_count, fine_count, with_acceleration, along, values)
     else:
         row_values(deviation, steps, phases, count, end_phase, normals, zmp_input,
                    acceleration_input, capture_input, with_acceleration, with_capture, values)
@@ -249,7 +301,6 @@ def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, 
         else:
             sense[p] = 0
     edges = normals.shape[1]
-    zmp_rows = count * edges
     grown = size
     primal = 0.0
     for r in range(total):
@@ -257,36 +308,30 @@ def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, 
         primal = max(primal, excess)
         if excess <= tolerance or member[r]:
             continue
-        grown = _append(r, grown, upper, lower, member, working, sense, sub_upper, sub_lower)
-        if r < zmp_rows and reach > 0:  # the same edge at the phase's neighbouring samples
-            s, e = r // edges, r % edges
-            phase = phases[s]
-            t = s - 1
-            while t >= 0 and s - t <= reach and phases[t] == phase:
-                other = t * edges + e
-                if not member[other] and upper[other] < np.inf:
-                    grown = _append(other, grown, upper, lower, member, working, sense,
-                                    sub_upper, sub_lower)
-                t -= 1
-            t = s + 1
-            while t < count and t - s <= reach and phases[t] == phase:
-                other = t * edges + e
-                if not member[other] and upper[other] < np.inf:
-                    grown = _append(other, grown, upper, lower, member, working, sense,
-                                    sub_upper, sub_lower)
-                t += 1
+        grown = _append_reaching(r, grown, reach, edges, count, phases, upper, lower, member,
+                                 working, sense, sub_upper, sub_lower)
     if grown > size:
         gather(working, size, grown, steps, phases, count, end_phase, normals, zmp_input,
                acceleration_input, capture_input, with_acceleration, sub_rows)
         return grown
     gap = 0.0
+    active = 0
     for p in range(size):
         r = working[p]
+        if lam[p] == 0.0:
+            continue
         if lam[p] > 0.0:
             gap = max(gap, abs(upper[r] - values[r]))
-        elif lam[p] < 0.0:
+        else:
             gap = max(gap, abs(values[r] - lower[r]))
-    residuals[0], residuals[1], residuals[2] = primal, dual / scale, gap
+        key, sign = keys[r], 1.0 if lam[p] > 0.0 else -1.0
+        t = active  # insertion sort: a handful of rows
+        while t > 0 and active_keys[t - 1] > key:
+            active_keys[t], active_signs[t] = active_keys[t - 1], active_signs[t - 1]
+            t -= 1
+        active_keys[t], active_signs[t] = key, sign
+        active += 1
+    residuals[0], residuals[1], residuals[2], residuals[3] = primal, dual / scale, gap, active
     return size
 
 
