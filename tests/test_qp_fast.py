@@ -143,31 +143,65 @@ def _constrained_cycles(walk, count=None):
     return controller, cycles[:count] if count else cycles
 
 
+def _qpoases_on_the_condensed_qp(controller, cycles, reference):
+    """casadi's qpOASES (dense) on every cycle's condensed QP, one solver padded to the most rows.
+
+    The condensed QP (:mod:`mpcwalk.com.qp.condensed`: ``H``, ``g``, ``C`` formed explicitly) is
+    not what the default back end solves (the compiled affine maps and the deviation QP).
+    """
+    import casadi
+
+    problems = [controller.condensed.build(controller.cycle_data(state, reference))
+                for state, _ in cycles]
+    n, rows = problems[0].H.shape[0], max(len(problem.u) for problem in problems)
+    assert all(len(problem.b) == 0 for problem in problems)
+    solver = casadi.conic("check", "qpoases", {"h": casadi.Sparsity.dense(n, n),
+                                               "a": casadi.Sparsity.dense(rows, n)},
+                          {"printLevel": "none", "sparse": False, "terminationTolerance": 1e-12})
+    for (state, _), problem in zip(cycles, problems):
+        c, lower, upper = np.zeros((rows, n)), np.full(rows, -np.inf), np.full(rows, np.inf)
+        c[: len(problem.u)], lower[: len(problem.l)], upper[: len(problem.u)] = (
+            problem.C, problem.l, problem.u)
+        result = solver(h=problem.H, g=problem.g, a=c, lba=lower, uba=upper)
+        assert solver.stats()["success"], (state.cycle, solver.stats()["return_status"])
+        yield controller.condensed.jerks(np.asarray(result["x"]).ravel(),
+                                         controller.cycle_data(state, reference))
+
+
 @pytest.mark.parametrize("walk", constrained_walks(), ids=lambda walk: walk.name)
 def test_every_constrained_cycle_agrees_with_proxsuite_and_casadi(walk):
+    """Every constrained cycle: proxsuite, and casadi's qpOASES on the condensed QP, to 1e-7.
+
+    casadi's independent multiple-shooting formulation (:mod:`mpcwalk.com.qp.casadi_backend`)
+    also solves every cycle of the short walk, and the cycle with the most active rows of the
+    long one (it builds one sparse qpOASES solver per constraint layout: about 10 s a cycle at
+    160 variables).
+    """
     controller, cycles = _constrained_cycles(walk)
     assert len(cycles) >= 5
     long_walk = len(cycles) > 30
-    # proxsuite at its default 1e-9 is off by up to 2e-7 (relative) on these cycles, where daqp,
-    # casadi and quadprog agree to 1e-12: it is asked for 1e-11 on the short walk. On the long
-    # walk (160 variables) it does not reach 1e-11 in reasonable time: 1e-9 and 1e-6 there.
-    proxsuite = ({"eps_abs": 1e-9}, 1e-6) if long_walk else ({"eps_abs": 1e-11, "max_iter": 100_000}, 1e-7)
-    # casadi's own qrqp fails on some of these cycles ("Failed to calculate search direction"):
-    # its bundled qpOASES is used.
-    extra = {"proxsuite": proxsuite, "casadi": ({"casadi_plugin": "qpoases"}, 1e-7)}
+    # proxsuite at its default 1e-9 agrees to 6e-9 (relative) on the long walk's cycles; at
+    # 1e-10 it reaches its iteration limit there. On the short walk it is asked for 1e-11.
+    proxsuite = {"eps_abs": 1e-9} if long_walk else {"eps_abs": 1e-11, "max_iter": 100_000}
     others = {name: QpWalkingMpc(walk.params, replace(walk.qp_params, solver=name,
                                                       unconstrained_shortcut=False,
-                                                      fallback_solver="none", **extra[name][0]))
-              for name in extra}
-    for index, (state, output) in enumerate(cycles):
-        if long_walk and index % (len(cycles) // 4):
-            continue  # four cycles of the long walk (casadi builds a solver per row layout)
+                                                      fallback_solver="none", **extra))
+              for name, extra in (("proxsuite", proxsuite),
+                                  ("casadi", {"casadi_plugin": "qpoases"}))}
+    shooting = range(len(cycles))
+    if long_walk:  # casadi's qrqp fails on some of these cycles: its bundled qpOASES is used
+        shooting = [max(range(len(cycles)), key=lambda index: cycles[index][1].active_rows)]
+    condensed = _qpoases_on_the_condensed_qp(controller, cycles, walk.reference)
+    for index, ((state, output), qpoases_jerks) in enumerate(zip(cycles, condensed)):
         expected = output.jerks[0]
+        scale = max(1.0, float(np.abs(output.jerks).max()))
+        assert np.abs(qpoases_jerks[0] - expected).max() <= 1e-7 * scale, ("qpoases", state.cycle)
         for name, other in others.items():
+            if name == "casadi" and index not in shooting:
+                continue
             other.reset()
             solution = other.solve(state, walk.reference)
-            scale = max(1.0, float(np.abs(solution.jerks).max()))
-            assert np.abs(solution.jerks[0] - expected).max() <= extra[name][1] * scale, (name, state.cycle)
+            assert np.abs(solution.jerks[0] - expected).max() <= 1e-7 * scale, (name, state.cycle)
 
 
 def test_fallback_chain_survives_a_wrong_warm_solve_and_a_false_infeasible_cold_one(monkeypatch):
