@@ -68,9 +68,14 @@ def default_walk(params: WalkingParameters | None = None):
 
 
 #: Sideways CoM velocity error [m/s] given at the start of every single support of the pushed walk.
-#: Issue 10 asked for 0.3 m/s; with the footsteps fixed, 0.25 m/s and more at the start of a
-#: 0.7 s single support cannot be caught (daqp and proxsuite both find the QP infeasible: the
-#: capture point leaves the reach of the next support), so the walk uses 0.2 m/s.
+#: Issue 10 asked for 0.3 m/s. With the footsteps fixed, 0.21 m/s and more at the start of a
+#: 0.7 s single support cannot be caught, whichever the direction: towards the swing foot (where
+#: the next foot lands) or outwards over the stance foot's outer edge, every speed from 0.21 to
+#: 0.3 m/s makes the push's cycle infeasible (DAQP_INFEASIBLE). The capture point
+#: (``c + c'/omega``, 8.6 cm off at 0.3 m/s) is out of reach of the stance foot, so the CoM
+#: diverges within the 1.6 s horizon and its acceleration leaves the bound the key-sample
+#: constraints need (the same at 30 m/s^2 instead of 4). So the walk uses 0.2 m/s, towards the
+#: swing foot.
 PUSH_SPEED = 0.2
 
 
@@ -97,9 +102,10 @@ class ConstrainedWalk:
 
 
 def pushed_walk() -> ConstrainedWalk:
-    """The default walk with a 0.3 m/s sideways CoM velocity error at every single support's start.
+    """The default walk with a sideways CoM velocity error at every single support's start.
 
-    The error points away from the support foot, towards the swing foot, so the ZMP has to reach
+    :data:`PUSH_SPEED` (0.2 m/s; issue 10's 0.3 m/s cannot be caught with fixed footsteps). The
+    error points away from the support foot, towards the swing foot, so the ZMP has to reach
     the support sole's inner edge to catch it.
     """
     from ..com.mpc import QpParameters
