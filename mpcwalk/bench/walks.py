@@ -71,11 +71,11 @@ def default_walk(params: WalkingParameters | None = None):
 #: Issue 10 asked for 0.3 m/s. With the footsteps fixed, 0.21 m/s and more at the start of a
 #: 0.7 s single support cannot be caught, whichever the direction: towards the swing foot (where
 #: the next foot lands) or outwards over the stance foot's outer edge, every speed from 0.21 to
-#: 0.3 m/s makes the push's cycle infeasible (DAQP_INFEASIBLE). The capture point
-#: (``c + c'/omega``, 8.6 cm off at 0.3 m/s) is out of reach of the stance foot, so the CoM
-#: diverges within the 1.6 s horizon and its acceleration leaves the bound the key-sample
-#: constraints need (the same at 30 m/s^2 instead of 4). So the walk uses 0.2 m/s, towards the
-#: swing foot.
+#: 0.3 m/s makes the push's cycle infeasible (DAQP_INFEASIBLE), also with the acceleration
+#: bound raised from 4 to 8, 15 or 30 m/s^2. Presumably the capture point (``c + c'/omega``,
+#: 8.6 cm off at 0.3 m/s) is out of reach of the stance foot, so that the CoM diverges within
+#: the 1.6 s horizon and its acceleration leaves the bound the key-sample constraints need. So
+#: the walk uses 0.2 m/s, towards the swing foot.
 PUSH_SPEED = 0.2
 
 
