@@ -39,7 +39,7 @@ TARGETS = (("qp_over_preview_median", "default walk: QP cycle median <= 2x previ
            ("constrained_over_preview_median",
             "constrained walks: QP cycle median <= 5x preview control's (worst walk)", 5.0, "<="),
            ("qp_p99_fastest_of_passes_s", "QP cycle p99 of each cycle's fastest pass <= 100 us "
-            "(worst walk)", 100e-6, "<="),
+            "(worst walk, default walk included)", 100e-6, "<="),
            ("placo_replan_over_qp_cycle", "placo replan >= 100x a QP cycle (tight loops)", 100.0, ">="),
            ("placo_replan_over_qp_cycle_interleaved", "the same, interleaved cycle by cycle", 100.0,
             ">="),
@@ -48,6 +48,15 @@ TARGETS = (("qp_over_preview_median", "default walk: QP cycle median <= 2x previ
             0.05, "<="))
 #: The default back end's case on the default walk.
 DEFAULT_QP = "qp cycle warm (daqp)"
+#: The velocity-driven walk's case (issue 12's controller), one of issue 10's constrained walks.
+VELOCITY_QP = "velocity qp cycle (velocity walk)"
+#: Per constrained walk: (key prefix, description, threshold, sense, unit).
+WALK_TARGETS = (("over_preview_median", "QP cycle median <= 5x preview control's on the walk", 5.0,
+                 "<=", "x"),
+                ("p99_fastest_of_passes_s", "QP cycle p99 of each cycle's fastest pass <= 100 us",
+                 100e-6, "<=", "us"),
+                ("constrained_fraction", "constraints bind in >= 30 % of the cycles", 0.3, ">=",
+                 "%"))
 
 
 def slope(x, y) -> float | None:
@@ -272,8 +281,7 @@ def targets(report: dict) -> list[dict]:
     """The issue's figures against their targets (``quiet``: p99 of each sample's fastest pass)."""
     cases = {name: case(report, name) for name in (DEFAULT_QP, "pipeline (qp)", "pipeline (preview)",
                                                    "preview cycle")}
-    constrained = [c for c in report["cases"]
-                   if c["name"].startswith(DEFAULT_QP[:-1] + ", ") and not c.get("unavailable")]
+    constrained = constrained_cases(report)
     period = report["walk"]["sampling_period_s"]
 
     def fractions(name: str):
@@ -300,10 +308,35 @@ def targets(report: dict) -> list[dict]:
     rows = []
     for key, text, threshold, sense in TARGETS:
         value, quiet = figures[key]
-        met = None if value is None else (value >= threshold if sense == ">=" else value <= threshold)
-        rows.append({"key": key, "target": text, "value": value, "quiet": quiet,
-                     "threshold": threshold, "met": met})
+        rows.append(_row(key, text, value, quiet, threshold, sense))
+    for found in constrained:
+        walk = walk_name(found)
+        values = {"over_preview_median": found.get("over_preview_cycle_median"),
+                  "p99_fastest_of_passes_s": found.get("p99_min_of_passes_s"),
+                  "constrained_fraction": found.get("constrained_fraction")}
+        for key, text, threshold, sense, unit in WALK_TARGETS:
+            rows.append(_row(f"{key}[{walk}]", f"{walk} walk: {text}", values[key], None,
+                             threshold, sense, unit))
     return rows
+
+
+def _row(key, text, value, quiet, threshold, sense, unit=None) -> dict:
+    met = None if value is None else (value >= threshold if sense == ">=" else value <= threshold)
+    return {"key": key, "target": text, "value": value, "quiet": quiet, "threshold": threshold,
+            "met": met, "unit": unit}
+
+
+def constrained_cases(report: dict) -> list[dict]:
+    """The measured cases of issue 10's constrained walks (pushed, seed timing, velocity)."""
+    return [c for c in report["cases"] if not c.get("unavailable")
+            and (c["name"].startswith(DEFAULT_QP[:-1] + ", ") or c["name"] == VELOCITY_QP)]
+
+
+def walk_name(found: dict) -> str:
+    """``pushed``, ``seed timing`` or ``velocity`` for a constrained walk's case."""
+    if found["name"] == VELOCITY_QP:
+        return "velocity"
+    return found["name"][len(DEFAULT_QP[:-1] + ", "):-1]
 
 
 def qp_breakdown(reference) -> str:
@@ -374,7 +407,7 @@ def readme_table(report: dict) -> str:
 
     keep = ("preview cycle", DEFAULT_QP, "qp cycle cold (daqp)", "qp cycle warm (proxsuite)",
             "qp cycle warm (qpsolvers:proxqp)", "ik cycle", "multibody zmp cycle",
-            "pipeline (preview)", "pipeline (qp)")
+            "pipeline (preview)", "pipeline (qp)", VELOCITY_QP)
     table = format_table({**report, "cases": [c for c in report["cases"]
                                               if c["name"] in keep or c["name"].startswith(DEFAULT_QP[:-1])]})
     peer = report["peer"]
@@ -386,6 +419,25 @@ def readme_table(report: dict) -> str:
             table += (f"\n| {label} | {_fmt(stats['median_s'], 1e6, '')} | {_fmt(stats['p99_s'], 1e6, '')}"
                       f" | | {stats['samples']} | | | {walk} |")
     return table
+
+
+def constrained_table(report: dict) -> str:
+    """Issue 10's constrained walks side by side: how often and how hard the constraints bind."""
+    lines = ["| walk | cycles | constrained | iterations median / max | active rows max | QP cycle "
+             "median [us] | preview cycle median [us] | ratio | p99, fastest of passes [us] |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for found in constrained_cases(report):
+        fraction, iterations = found.get("constrained_fraction"), found.get("iterations_max")
+        lines.append(
+            f"| {walk_name(found)} | {found.get('cycles', 'n/a')} | "
+            f"{'n/a' if fraction is None else f'{fraction:.0%}'} | "
+            f"{_fmt(found.get('iterations_median'), 1, '', 0)} / "
+            f"{'n/a' if iterations is None else iterations} | "
+            f"{found.get('active_rows_max', 'n/a')} | {_fmt(found['median_s'], 1e6, '')} | "
+            f"{_fmt(found.get('preview_cycle_median_s'), 1e6, '')} | "
+            f"{_fmt(found.get('over_preview_cycle_median'), 1, '', 2)} | "
+            f"{_fmt(found.get('p99_min_of_passes_s'), 1e6, '')} |")
+    return "\n".join(lines)
 
 
 def peer_rows(peer: dict) -> list[tuple[str, str]]:
@@ -449,10 +501,13 @@ def write_report(report: dict, path: Path, command: str, elapsed: float) -> None
            "cycle, each timed in its own loop (`WholeBodyGenerator.solve` takes a whole trajectory).",
            "", "## Targets", "", "| target | measured | met |", "| --- | ---: | :---: |"]
     for row in report["targets"]:
-        value, quiet = row["value"], row["quiet"]
-        if row["key"].startswith("placo") or row["key"].endswith("over_preview_median"):
+        value, quiet, unit = row["value"], row["quiet"], row.get("unit")
+        if unit == "%":
+            shown = _fmt(value, 100, "%", 0)
+        elif unit == "x" or row["key"].startswith("placo") or row["key"].endswith(
+                "over_preview_median"):
             shown = _fmt(value, 1, "x", 2)
-        elif row["key"].endswith("_s"):
+        elif unit == "us" or row["key"].endswith("_s"):
             shown = _fmt(value, 1e6, "us")
         else:
             shown = _fmt(value, 100, "% of 5 ms", 2)
@@ -460,7 +515,8 @@ def write_report(report: dict, path: Path, command: str, elapsed: float) -> None
             shown += f" ({_fmt(quiet, 100, '%', 2)} from each sample's fastest pass)"
         met = {True: "yes", False: "**no**", None: "not measured"}[row["met"]]
         out.append(f"| {row['target']} | {shown} | {met} |")
-    out += ["", "## Cases", "", format_table(report), "", "## Peer: placo's WalkPatternGenerator", ""]
+    out += ["", "## Cases", "", format_table(report), "", "## Constrained walks", "",
+            constrained_table(report), "", "## Peer: placo's WalkPatternGenerator", ""]
     if "unavailable" in peer:
         out.append(f"unavailable: {peer['unavailable']}")
     else:
@@ -484,7 +540,8 @@ def write_report(report: dict, path: Path, command: str, elapsed: float) -> None
         out += ["", "## Profiles behind the missed targets", ""]
         for name, text in report["profiles"].items():
             out += [f"### {name}", "", "```", text, "```", ""]
-    out += ["", "## README performance table", "", readme_table(report), ""]
+    out += ["", "## README performance table", "", readme_table(report), "",
+            constrained_table(report), ""]
     path.write_text("\n".join(out) + "\n")
 
 

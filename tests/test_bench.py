@@ -186,11 +186,18 @@ def test_run_all_helpers():
                         {"name": "pipeline (qp)", "p99_fraction_of_period": 0.3,
                          "p99_min_of_passes_s": 0.0005}],
               "peer": {"placo_replan_over_qp_cycle": 150.0}, "walk": {"sampling_period_s": 0.005}}
+    report["cases"].insert(3, {"name": "velocity qp cycle (velocity walk)", "median_s": 3e-5,
+                               "over_preview_cycle_median": 3.0, "p99_min_of_passes_s": 8e-5,
+                               "constrained_fraction": 0.5})
     rows = {row["key"]: row for row in run_all.targets(report)}
     assert {key: row["met"] for key, row in rows.items()} == {
         "qp_over_preview_median": True, "constrained_over_preview_median": False,
         "qp_p99_fastest_of_passes_s": True, "placo_replan_over_qp_cycle": True,
         "placo_replan_over_qp_cycle_interleaved": None,
-        "pipeline_qp_p99_fraction": False, "pipeline_preview_p99_fraction": None}
+        "pipeline_qp_p99_fraction": False, "pipeline_preview_p99_fraction": None,
+        "over_preview_median[pushed]": False, "p99_fastest_of_passes_s[pushed]": True,
+        "constrained_fraction[pushed]": None, "over_preview_median[velocity]": True,
+        "p99_fastest_of_passes_s[velocity]": True, "constrained_fraction[velocity]": True}
+    assert "| velocity | n/a | 50% |" in run_all.constrained_table(report)
     assert rows["qp_p99_fastest_of_passes_s"]["value"] == pytest.approx(9e-5)
     assert rows["pipeline_qp_p99_fraction"]["quiet"] == pytest.approx(0.1)
