@@ -269,14 +269,13 @@ class DeviationSolver:
         working_set = ops.working_set
         b = buffers
         active = self.active_keys if warm else _NO_KEYS
-        operator, affine = ops.operator(), ops.affine
+        operator = ops.operator()
         size = working_set.start_working(total, b.upper, b.lower, self.eps_abs, active,
-                                         self.active_signs, ops.sample, operator[0], operator[2],
-                                         operator[4].shape[1], affine.samples_per_period,
-                                         affine.period_count, operator[8],
-                                         self.start_reach(len(b.deviation)), operator[1],
-                                         b.member, b.working, b.sense, b.sub_upper, b.sub_lower)
-        working_set.gather(b.working, 0, size, *operator[:-1], b.sub_rows)
+                                         self.active_signs, ops.sample,
+                                         ops.affine.samples_per_period,
+                                         self.start_reach(len(b.deviation)), b.member, b.working,
+                                         b.sense, b.sub_upper, b.sub_lower, b.sub_rows,
+                                         *operator[:-1])
         iterations, residuals = 0, self._residuals
         for _ in range(total + 1):
             x, lam, exitflag, used = self._daqp(b, size)

@@ -48,7 +48,10 @@ def solve_daqp(fast, sample: int, normals, com_state, previous_jerk, warm_start:
     starts = ("warm", "cold") if warm_start and len(fast.solver.active_keys) else ("cold",)
     for start_kind in starts:
         result = fast.solve_rows(sample, normals, start_kind == "warm")
-        attempts.append(str(Attempt(DAQP, start_kind, result.status, result.ok, result.reason)))
+        if result.ok:  # the string of Attempt(DAQP, start_kind, result.status, True)
+            attempts.append(f"{DAQP} {start_kind}: {result.status}")
+        else:
+            attempts.append(str(Attempt(DAQP, start_kind, result.status, False, result.reason)))
         if result.ok:
             fast.solver.keep(result)
             fast.apply(result, com_state, previous_jerk)

@@ -23,9 +23,45 @@ FASTMATH = {"reassoc", "contract"}
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _affine_rows(matrix, constant, index, count, offset, qx, qy, out):  # pragma: no cover
+    """``out[s] = matrix[r] @ (qx, qy) + constant[r]``, ``r = index[s] + offset``, ``s < count``.
+
+    Four rows at a time (eight sums in flight, each ``q`` entry loaded once for them).
+    """
+    inputs = matrix.shape[1]
+    s = 0
+    while s + 4 <= count:
+        r0, r1, r2, r3 = index[s] + offset, index[s + 1] + offset, index[s + 2] + offset, (
+            index[s + 3] + offset)
+        a0, b0, a1, b1 = constant[r0, 0], constant[r0, 1], constant[r1, 0], constant[r1, 1]
+        a2, b2, a3, b3 = constant[r2, 0], constant[r2, 1], constant[r3, 0], constant[r3, 1]
+        for c in range(inputs):
+            x, y = qx[c], qy[c]
+            a0 += matrix[r0, c] * x
+            b0 += matrix[r0, c] * y
+            a1 += matrix[r1, c] * x
+            b1 += matrix[r1, c] * y
+            a2 += matrix[r2, c] * x
+            b2 += matrix[r2, c] * y
+            a3 += matrix[r3, c] * x
+            b3 += matrix[r3, c] * y
+        out[s, 0], out[s, 1], out[s + 1, 0], out[s + 1, 1] = a0, b0, a1, b1
+        out[s + 2, 0], out[s + 2, 1], out[s + 3, 0], out[s + 3, 1] = a2, b2, a3, b3
+        s += 4
+    while s < count:
+        r = index[s] + offset
+        a0, b0 = constant[r, 0], constant[r, 1]
+        for c in range(inputs):
+            a0 += matrix[r, c] * qx[c]
+            b0 += matrix[r, c] * qy[c]
+        out[s, 0], out[s, 1] = a0, b0
+        s += 1
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variables_constant,
               zmp, zmp_constant, acceleration, acceleration_constant, capture, capture_constant,
-              jerks, jerks_constant, fine_from_state, fine_from_jerk, grid, flags, numbers,
+              jerks, jerks_constant, fine_from_state, fine_from_jerk, grid, identity, flags, numbers,
               phase_index, starts, normals, offsets, norm_sums, q, out_variables, out_jerks,
               out_fine, out_steps, out_phases, out_zmp, out_slack, out_acceleration_slack,
               out_capture_slack, out_scalars):  # pragma: no cover - compiled
@@ -45,16 +81,8 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
     qx, qy = np.empty(inputs), np.empty(inputs)  # contiguous columns of q: the dots vectorise
     for c in range(inputs):
         qx[c], qy[c] = q[c, 0], q[c, 1]
-    for i in range(n):
-        a0, a1, b0, b1 = variables_constant[i, 0], variables_constant[i, 1], jerks_constant[i, 0], (
-            jerks_constant[i, 1])
-        for c in range(inputs):
-            a0 += variables[i, c] * qx[c]
-            a1 += variables[i, c] * qy[c]
-            b0 += jerks[i, c] * qx[c]
-            b1 += jerks[i, c] * qy[c]
-        out_variables[i, 0], out_variables[i, 1] = a0, a1
-        out_jerks[i, 0], out_jerks[i, 1] = b0, b1
+    _affine_rows(variables, variables_constant, identity, n, 0, qx, qy, out_variables)
+    _affine_rows(jerks, jerks_constant, identity, n, 0, qx, qy, out_jerks)
     for j in range(m):
         for a in range(3):
             for d in range(2):
@@ -112,6 +140,7 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
     edges = offsets.shape[1]
     smallest = np.inf
     previous = 0
+    _affine_rows(zmp, zmp_constant, out_steps, count, -1, qx, qy, out_zmp)
     for s in range(count):
         step = out_steps[s]
         gap = step - previous
@@ -125,11 +154,7 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
         coefficient = longest * longest / 8.0
         phase = phase_index[min(sample + step, final)]
         out_phases[s] = phase
-        z0, z1 = zmp_constant[step - 1, 0], zmp_constant[step - 1, 1]
-        for c in range(inputs):
-            z0 += zmp[step - 1, c] * qx[c]
-            z1 += zmp[step - 1, c] * qy[c]
-        out_zmp[s, 0], out_zmp[s, 1] = z0, z1
+        z0, z1 = out_zmp[s, 0], out_zmp[s, 1]
         for e in range(edges):
             value = offsets[phase, e] - margin
             if bounds_acceleration:
@@ -138,11 +163,10 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
             out_slack[s, e] = value
             smallest = min(smallest, value)
     if bounds_acceleration:
+        values = out_acceleration_slack[1]  # the accelerations first, then their slacks
+        _affine_rows(acceleration, acceleration_constant, identity, n, 0, qx, qy, values)
         for i in range(n):
-            a0, a1 = acceleration_constant[i, 0], acceleration_constant[i, 1]
-            for c in range(inputs):
-                a0 += acceleration[i, c] * qx[c]
-                a1 += acceleration[i, c] * qy[c]
+            a0, a1 = values[i, 0], values[i, 1]
             out_acceleration_slack[0, i, 0], out_acceleration_slack[0, i, 1] = limit - a0, limit - a1
             out_acceleration_slack[1, i, 0], out_acceleration_slack[1, i, 1] = a0 + limit, a1 + limit
             smallest = min(smallest, limit - a0, limit - a1, a0 + limit, a1 + limit)
@@ -173,6 +197,7 @@ class CompiledEvaluator:
         self._maps = (a.variables, a.variables_constant, a.zmp, a.zmp_constant, a.acceleration,
                       a.acceleration_constant, a.capture, a.capture_constant, a.jerks,
                       a.jerks_constant, a.fine_from_state, a.fine_from_jerk, a.grid,
+                      np.arange(a.period_count, dtype=np.int64),
                       np.array([a.add_boundaries, a.bounds_acceleration, a.capture_point,
                                 a.constrained]),
                       np.array([a.sampling_period, a.max_com_acceleration, a.margin]))

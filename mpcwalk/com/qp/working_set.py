@@ -149,16 +149,19 @@ def _row_of_key(key, sample, steps, count, edges, period_samples, period_count,
 
 
 @njit(cache=True, nogil=True)
-def start_working(total, upper, lower, tolerance, active_keys, active_signs, sample, steps, count,
-                  edges, period_samples, period_count, with_acceleration, reach, phases, member,
-                  working, sense, sub_upper, sub_lower):  # pragma: no cover - compiled
+def start_working(total, upper, lower, tolerance, active_keys, active_signs, sample, period_samples,
+                  reach, member, working, sense, sub_upper, sub_lower, sub_rows, steps, phases,
+                  count, end_phase, normals, zmp_input, acceleration_input, capture_input,
+                  with_acceleration):  # pragma: no cover - compiled
     """The first working subset: previous active rows, then rows violated or active at ``d = 0``.
 
     Every previous active key is mapped back to its row of this cycle's index space
     (:func:`_row_of_key`; keys that are no row of this cycle are dropped), marked active in
     ``sense`` on its multiplier's side. Writes ``member`` (1 for rows of the subset),
-    ``working``, ``sense``, ``sub_upper``, ``sub_lower``; returns the size.
+    ``working``, ``sense``, ``sub_upper``, ``sub_lower`` and the subset's rows ``sub_rows``;
+    returns the size.
     """
+    edges, period_count = normals.shape[1], zmp_input.shape[1]
     for r in range(total):
         member[r] = 0
     size = 0
@@ -181,6 +184,8 @@ def start_working(total, upper, lower, tolerance, active_keys, active_signs, sam
         if not member[r] and (upper[r] < tolerance or lower[r] > -tolerance):
             size = _append_reaching(r, size, reach, edges, count, phases, upper, lower, member,
                                     working, sense, sub_upper, sub_lower)
+    gather(working, 0, size, steps, phases, count, end_phase, normals, zmp_input,
+           acceleration_input, capture_input, with_acceleration, sub_rows)
     return size
 
 
