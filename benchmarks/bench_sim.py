@@ -38,11 +38,13 @@ def main() -> None:
     from dataclasses import replace
 
     from mpcwalk.com.pipeline import automatic_qp_parameters
-    from mpcwalk.sim import robot_walking_parameters
+    from mpcwalk.sim import ControlParameters, robot_walking_parameters
 
     qp = replace(automatic_qp_parameters(robot_walking_parameters(None, args.robot))[0], solver=args.solver)
     rows = {
         f"qp closed loop ({args.solver})": figures(simulate(robot=args.robot, generator="qp", qp=qp)),
+        "qp replanned from measured": figures(simulate(robot=args.robot, generator="qp", qp=qp,
+                                                       control=ControlParameters.measured())),
         "preview closed loop": figures(simulate(robot=args.robot, generator="preview")),
         "open loop": figures(simulate(robot=args.robot, generator="qp", qp=qp, open_loop=True)),
     }
@@ -51,10 +53,10 @@ def main() -> None:
         print(json.dumps(report, indent=1))
         return
     print(f"{args.robot}, {os.cpu_count()} CPUs (shared machine: timings are noisy)")
-    print(f"{'case':32s} {'RTF':>6s} {'gen med':>8s} {'ik med':>8s} {'phys med':>8s} {'cycle med':>9s} "
+    print(f"{'case':34s} {'RTF':>6s} {'gen med':>8s} {'ik med':>8s} {'phys med':>8s} {'cycle med':>9s} "
           f"{'cycle p99':>9s} [ms]")
     for name, row in rows.items():
-        print(f"{name:32s} {row['real_time_factor']:6.2f} {row['generator_median_ms']:8.3f} "
+        print(f"{name:34s} {row['real_time_factor']:6.2f} {row['generator_median_ms']:8.3f} "
               f"{row['ik_median_ms']:8.3f} {row['physics_median_ms']:8.3f} {row['total_median_ms']:9.3f} "
               f"{row['total_p99_ms']:9.3f}")
 

@@ -15,7 +15,8 @@ Models, that is, what a trial runs:
 
 - ``mujoco``: the robot walking in MuJoCo (:func:`mpcwalk.sim.loop.simulate`), pushed at the
   trunk, with the generators ``open-loop`` (the whole-body plan of preview control replayed),
-  ``preview`` and ``qp`` (closed loop: replanning from the measured CoM, DCM stabilizer). A trial
+  ``preview`` and ``qp`` (the default closed loop), and, when named, ``qp-measured`` and
+  ``preview-measured`` (the closed loop replanning from the measured state). A trial
   is survived when the run ends upright; a closed-loop QP that has no solution after the push
   (:class:`~mpcwalk.errors.NoSolutionFound`) counts as a fall, and the table says how many
   trials ended that way.
@@ -41,6 +42,10 @@ from .sweep import run_sweep
 
 #: The controllers each model can run.
 MODEL_GENERATORS = {"mujoco": ("open-loop", "preview", "qp"), "lipm": ("fixed-stance",)}
+
+#: Controllers a study runs when named (``--generators``) but not by default: the closed loops that
+#: replan from the measured state (:meth:`~mpcwalk.sim.params.ControlParameters.measured`).
+EXTRA_GENERATORS = {"mujoco": ("qp-measured", "preview-measured"), "lipm": ()}
 
 
 @dataclass(frozen=True)
@@ -80,7 +85,7 @@ class StudyConfig:
     def __post_init__(self) -> None:
         if self.model not in MODEL_GENERATORS:
             raise ParameterError("model", self.model, f"one of {', '.join(MODEL_GENERATORS)}")
-        allowed = MODEL_GENERATORS[self.model]
+        allowed = MODEL_GENERATORS[self.model] + EXTRA_GENERATORS[self.model]
         for name, values, choices in (("generators", self.generators, allowed),
                                       ("directions", self.directions, DIRECTIONS),
                                       ("phases", self.phases, PHASES)):
@@ -168,15 +173,17 @@ def mujoco_survives(task: PushTask, params: WalkingParameters, steps: str, setti
     from ..com.pipeline import plan_from_steps
     from ..errors import NoSolutionFound
     from .loop import simulate
-    from .params import Disturbances, Push
+    from .params import ControlParameters, Disturbances, Push
 
     pushes = (Push(setting.time, force * setting.direction[0], force * setting.direction[1], duration),) \
         if force > 0.0 else ()
     open_loop = task.generator == "open-loop"
+    generator, _, replan = task.generator.partition("-")
+    control = ControlParameters.measured() if replan == "measured" else None
     try:
         result = simulate(plan_from_steps(steps, params), params, robot=task.config.robot,
-                          generator="preview" if open_loop else task.generator, open_loop=open_loop,
-                          disturbances=Disturbances(pushes))
+                          generator="preview" if open_loop else generator, open_loop=open_loop,
+                          disturbances=Disturbances(pushes), control=control)
     except NoSolutionFound:
         return False, True
     return bool(result.summary["upright"]), False
