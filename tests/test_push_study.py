@@ -137,6 +137,13 @@ def test_study_config_rejects_bad_values():
         StudyConfig(model="lipm", generators=("qp",))
     with pytest.raises(ParameterError, match="push_duration"):
         StudyConfig(push_duration=0.0)
+    with pytest.raises(ParameterError, match="generators"):
+        StudyConfig(model="lipm", generators=("qp-measured",))
+
+
+def test_measured_loops_only_when_named():
+    assert "qp-measured" not in StudyConfig().compared_generators
+    assert StudyConfig(generators=("qp", "qp-measured")).compared_generators == ("qp", "qp-measured")
 
 
 def test_cli_json_csv_and_figure(tmp_path, capsys):
