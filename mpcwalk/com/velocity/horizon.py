@@ -187,10 +187,15 @@ class SupportRows:
 
 
 def _key(foot: FootRef) -> tuple:
-    """What a foot's polygon rows depend on."""
-    if foot.slot is None:
-        return foot.side, foot.yaw, float(foot.position[0]), float(foot.position[1])
-    return foot.side, foot.yaw, None, foot.slot
+    """What a foot's polygon rows depend on (kept on the foot)."""
+    key = foot.__dict__.get("_key")
+    if key is None:
+        if foot.slot is None:
+            key = foot.side, foot.yaw, float(foot.position[0]), float(foot.position[1])
+        else:
+            key = foot.side, foot.yaw, None, foot.slot
+        object.__setattr__(foot, "_key", key)
+    return key
 
 
 class HorizonPlan:
@@ -211,6 +216,8 @@ class HorizonPlan:
         self.feet, self.timing, self.params = feet, timing, params
         self.slot_count = sum(foot.slot is not None for foot in feet)
         self.standing = tuple(FootRef.known(step) for step in standing)
+        self._middle: FootRef | None = None
+        self._cycle_centres: tuple | None = None
         self._cache: dict[tuple, SupportRows] = {} if cache is None else cache
         if len(self._cache) > 4096:
             self._cache.clear()
@@ -219,7 +226,9 @@ class HorizonPlan:
         """``(previous, this)`` support of step ``index``, with the horizon's tail held."""
         feet = self.feet
         if index == 0:
-            return _middle(*self.standing), feet[0]
+            if self._middle is None:
+                self._middle = _middle(*self.standing)
+            return self._middle, feet[0]
         if index >= len(feet):  # support beyond the horizon's variables: stay on the last one
             return feet[-1], feet[-1]
         return feet[index - 1], feet[index]
@@ -270,6 +279,19 @@ class HorizonPlan:
         values = start + quintic(progress)[:, None] * (ends[1][inverse] - start)
         return values[:, :2], values[:, 2:]
 
+    def cycle_centres(self, sample: int, m: int, n: int) -> tuple[np.ndarray, ...]:
+        """:meth:`centres` of a cycle, computed once per plan.
+
+        Returns:
+            ``(constants, weights)`` of the ``m`` samples of its first period, then of its
+            ``n`` MPC samples ``sample + m i``.
+        """
+        if self._cycle_centres is None or self._cycle_centres[0] != (sample, m, n):
+            samples = np.concatenate([sample + np.arange(m), sample + m * np.arange(1, n + 1)])
+            constant, weights = self.centres(samples)
+            self._cycle_centres = ((sample, m, n), constant[:m], weights[:m], constant[m:], weights[m:])
+        return self._cycle_centres[1:]
+
     def centre(self, sample: int) -> tuple[np.ndarray, np.ndarray]:
         """ZMP centring reference at ``sample``: constant ``(2,)`` and footstep weights ``(F,)``."""
         constant, weights = self.centres(np.array([sample]))
@@ -302,7 +324,7 @@ class HorizonPlan:
                 feet, shape = (before, after), "hull"
             else:
                 feet, shape = (before, after), "blend"
-        key = (shape, progress if shape == "blend" else 0.0, self.slot_count, *map(_key, feet))
+        key = (shape, progress if shape == "blend" else 0.0, self.slot_count, *[_key(f) for f in feet])
         rows = self._cache.get(key)
         if rows is None:
             if shape == "hull":

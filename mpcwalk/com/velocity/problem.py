@@ -133,7 +133,7 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
     zmp_weights = np.concatenate([np.broadcast_to(p.weights, (len(p.offsets), plan.slot_count))
                                   for p in polygons])[rows]
     zmp_steps = np.repeat(np.asarray(steps, dtype=int), per_sample)
-    centre_constant, centre_weights = plan.centres(sample + m * np.arange(1, n + 1))
+    centre_constant, centre_weights = plan.cycle_centres(sample, m, n)[2:]
     kinematic = [[], [], [], []]
     for index, foot in enumerate(plan.feet):
         if foot.slot is None:

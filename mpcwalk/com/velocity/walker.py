@@ -305,7 +305,7 @@ class VelocityWalker:
         self.history.extend(states[:, 0, :], self._current_reference,
                             self._heading_reference().at(np.arange(k, k + m)))
         self._jerks.append(np.repeat(jerk[None], m, axis=0))
-        constant, weights = plan.centres(np.arange(k, k + m))
+        constant, weights = plan.cycle_centres(k, m, self.n)[:2]
         self._centres.extend(constant + weights @ footsteps if weights.shape[1] else constant)
         timing = plan.timing
         if plan.timing.final is not None and self.final is None:
