@@ -184,6 +184,26 @@ def test_zero_command_stops_side_by_side_and_at_rest(command, stop_time, deferre
         walker.set_velocity(0.1, 0.0, 0.0)
 
 
+def test_stop_just_before_a_leading_step_is_caught():
+    """A lateral walk stopped 0.2 s before its leading foot lifts (it used to end infeasible).
+
+    The capture-point rows keep every stopping plan's tail feasible (no QP fails); the CoM is
+    caught at the edge of the final hull and rests later than 1.5 s (about 2 s) after landing.
+    """
+    walker = VelocityWalker()
+    walker.set_velocity(0.0, 0.1, 0.0)
+    walker.advance_to(4.8)
+    walker.set_velocity(0.0, 0.0, 0.0)
+    walker.advance_to(9.0)
+    trajectory, plan = walker.trajectory(), walker.plan
+    left, right = plan.final_feet()
+    dx, dy, dyaw = right.in_frame_of(left)
+    assert abs(dx) < 1e-9 and abs(dyaw) < 1e-9 and dy == pytest.approx(-0.19, abs=1e-9)
+    assert zmp_violation(trajectory) <= 1e-7
+    rest = last_landing(trajectory, plan) + int(round(2.5 / trajectory.params.sampling_period))
+    assert np.linalg.norm(trajectory.com_velocity[rest:, :2], axis=1).max() < 1e-3
+
+
 def test_command_changed_online():
     walker = VelocityWalker()
     walker.set_velocity(0.2, 0.0, 0.0)
@@ -241,6 +261,7 @@ def test_cycles_proxsuite_daqp_and_casadi_agree_to_1e6():
         kinematic_active += rows > 0 and bool(np.any(slack[-rows:] < 1e-9))
         counts.add(cycle.footstep_count)
         stopping += cycle.stopping
+        assert not cycle.stopping or len(cycle.capture_offsets) > 0  # the terminal rows are checked too
         assert cycle.stopping or daqp.active_rows > 0
     assert {1, 2} <= counts and kinematic_active >= 3 and stopping == 2
 

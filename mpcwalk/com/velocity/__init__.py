@@ -8,6 +8,7 @@
 - :mod:`~mpcwalk.com.velocity.problem`: the cycle's data and its condensed QP;
 - :mod:`~mpcwalk.com.velocity.whitening`: the QP in whitened variables, for every back end;
 - :mod:`~mpcwalk.com.velocity.solvers`: daqp, proxsuite and an independent casadi formulation;
+- :mod:`~mpcwalk.com.velocity.fallback`: a cycle's attempts (finer key samples, a deferred stop);
 - :mod:`~mpcwalk.com.velocity.walker`: :class:`VelocityWalker`, cycle by cycle;
 - :mod:`~mpcwalk.com.velocity.run`: :func:`walk_velocity` over a schedule.
 """

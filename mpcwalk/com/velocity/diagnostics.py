@@ -11,7 +11,8 @@ from .params import VelocityQpParameters
 #: Cycle record key -> diagnostics key.
 _ARRAYS = {"cycle_time": "cycle_times", "build_time": "build_times", "solve_time": "solve_times",
            "iterations": "iterations", "active_rows": "active_rows", "rows": "rows",
-           "footstep_variables": "footstep_variables", "stop_deferred": "stop_deferred"}
+           "footstep_variables": "footstep_variables", "stop_deferred": "stop_deferred",
+           "fine_sampling": "fine_sampling"}
 
 
 def cycle_diagnostics(cycles: list[dict[str, Any]], qp: VelocityQpParameters,

@@ -68,6 +68,12 @@ class VelocityCycle:
             double support and the final phase, or standing before any step), else 0.
         rest_position: ``(2,)`` where the CoM is to stand there [m]: the centre of the final
             double-support hull (the middle of the last two feet), or of the standing feet.
+        capture_normals: ``(E, 2)`` edges of the hull the capture point ``c + c' / omega`` at the
+            end of the horizon must lie in (``omega = sqrt(g / z_c)``), when the robot is to
+            stand there (stopping, the horizon's end in the final phases or standing): from a
+            capture point inside, the ZMP can hold the CoM, so the tail of every stopping plan
+            stays feasible cycle after cycle (none otherwise).
+        capture_offsets: ``(E,)`` their offsets [m] (less the ZMP margin).
     """
 
     sample: int
@@ -91,6 +97,8 @@ class VelocityCycle:
     window_headings: np.ndarray | None = None
     rest_weights: np.ndarray | None = None
     rest_position: np.ndarray | None = None
+    capture_normals: np.ndarray | None = None
+    capture_offsets: np.ndarray | None = None
 
 
 def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
@@ -149,8 +157,12 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         kinematic[3].append(np.full(len(local_offsets), -1 if previous.slot is None else previous.slot))
     count = plan.slot_count
     rest_weights, rest_position = np.zeros(n), np.zeros(2)
+    capture_normals, capture_offsets = np.zeros((0, 2)), np.zeros(0)
     if stopping:
         rest_weights, rest_position = rest_samples(plan, sample + m * np.arange(1, n + 1))
+        if rest_weights[-1]:
+            hull = plan.polygon(sample + fine)
+            capture_normals, capture_offsets = hull.normals, hull.offsets - qp.zmp_margin
 
     def stack(items, shape):
         return np.concatenate(items) if items else np.zeros(shape)
@@ -165,7 +177,7 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         np.zeros((0, n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
         stopping,
         np.zeros((0, n)) if window_headings is None else np.asarray(window_headings),
-        rest_weights, rest_position)
+        rest_weights, rest_position, capture_normals, capture_offsets)
 
 
 def rest_samples(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -265,7 +277,8 @@ class VelocityQp:
         steps = cycle.zmp_steps - 1
         normals = cycle.zmp_normals
         zmp_count, kinematic_count = len(steps), len(cycle.kinematic_offsets)
-        rows = np.zeros((zmp_count + two + kinematic_count, size))
+        capture_count = 0 if cycle.capture_offsets is None else len(cycle.capture_offsets)
+        rows = np.zeros((zmp_count + two + kinematic_count + capture_count, size))
         upper = np.empty(len(rows))
         lower = np.full(len(rows), -np.inf)
         zmp_input = self.pred.zmp_from_input[steps]  # (R, N)
@@ -292,7 +305,16 @@ class VelocityQp:
             chained = previous >= 0
             rows[index[chained], two + previous[chained]] = -kx[chained]
             rows[index[chained], two + f + previous[chained]] = -ky[chained]
-            upper[zmp_count + two:] = cycle.kinematic_offsets
+            upper[zmp_count + two: zmp_count + two + kinematic_count] = cycle.kinematic_offsets
+        if capture_count:  # n . (c_N + c'_N / omega) <= d at the horizon's end
+            omega = np.sqrt(self.pred.model.gravity / self.pred.model.com_height)
+            capture_input = self.position_input[-1] + self.velocity_input[-1] / omega
+            capture_free = (self.position_state[-1] + self.velocity_state[-1] / omega) @ state
+            block = rows[len(rows) - capture_count:]
+            normals = cycle.capture_normals
+            np.multiply(normals[:, :1], capture_input, out=block[:, :n])
+            np.multiply(normals[:, 1:], capture_input, out=block[:, n:two])
+            upper[len(rows) - capture_count:] = cycle.capture_offsets - normals @ capture_free
         return QpProblem(hessian, gradient, np.zeros((0, size)), np.zeros(0), rows, lower, upper)
 
     def _add_rest(self, hessian: np.ndarray, gradient: np.ndarray, cycle: VelocityCycle) -> None:

@@ -31,6 +31,14 @@ class WalkHistory:
         self.references = np.zeros((capacity, 2))
         self.headings = np.zeros(capacity)
 
+    def copy(self) -> WalkHistory:
+        """An independent copy."""
+        other = WalkHistory(1)
+        other.count = self.count
+        other.positions, other.references = self.positions.copy(), self.references.copy()
+        other.headings = self.headings.copy()
+        return other
+
     def extend(self, positions: np.ndarray, references: np.ndarray, headings: np.ndarray) -> None:
         """Append ``(m, 2)`` positions [m], ``(m, 2)`` references [m/s], ``(m,)`` headings [rad]."""
         count, added = self.count, len(positions)

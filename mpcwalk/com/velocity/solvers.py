@@ -206,6 +206,11 @@ def solve_casadi(cycle: VelocityCycle, pred: Prediction, qp: VelocityQpParameter
             displacement = displacement - feet[cycle.kinematic_previous[row], :]
         opti.subject_to(ca.mtimes(displacement, ca.DM(cycle.kinematic_normals[row]))
                         <= float(cycle.kinematic_offsets[row]))
+    if cycle.capture_offsets is not None and len(cycle.capture_offsets):
+        omega = math.sqrt(base.gravity / base.com_height)
+        capture = states[n][0, :] + states[n][1, :] / omega
+        for normal, offset in zip(cycle.capture_normals, cycle.capture_offsets):
+            opti.subject_to(ca.mtimes(capture, ca.DM(normal)) <= float(offset))
     if f == 0:
         opti.subject_to(feet == 0)
     opti.minimize(cost)

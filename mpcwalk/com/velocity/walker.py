@@ -38,9 +38,9 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import CommandError, NoSolutionFound, ParameterError
+from ...errors import CommandError, ParameterError
 from ...params import WalkingParameters, samples_in
-from ...steps.footsteps import Footstep, FootstepPlan, Side, standing_feet
+from ...steps.footsteps import Footstep, FootstepPlan, standing_feet
 from ...steps.reference import ZmpReference, zmp_reference
 from ...trajectory import WalkTrajectory
 from ..online import truncate_reference
@@ -49,6 +49,7 @@ from ..qp.problem import prediction
 from ..qp.sampling import KeySampler
 from .command import allowed_command
 from .diagnostics import cycle_diagnostics
+from .fallback import FINE_POINTS, side_by_side, solve_cycle
 from .horizon import FootRef, HorizonPlan, Timing
 from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
 from .problem import VelocityCycle, VelocityQp, describe_cycle
@@ -99,6 +100,8 @@ class VelocityWalker:
                                 points_per_period=qp.points_per_period,
                                 max_com_acceleration=qp.max_com_acceleration)
         self.sampler = KeySampler(sampling, self.m, self.n, period)
+        self.fine_sampler = KeySampler(replace(sampling, points_per_period=min(FINE_POINTS, self.m)),
+                                       self.m, self.n, period)
         step = self.double + self.single
         self.windows = [(step, qp.forward_velocity_weight, 0.0),
                         (2 * step, 0.0, qp.lateral_velocity_weight)]
@@ -113,12 +116,9 @@ class VelocityWalker:
         self.start: int | None = None
         self.supports: list[Footstep] = []
         self.final: int | None = None
-        self._states: list[np.ndarray] = []
-        self._jerks: list[np.ndarray] = []
-        self._centres: list[np.ndarray] = []
+        self.reset_records()
         self.history = WalkHistory()  # CoM position, velocity and heading reference per sample
-        self._cycles: list[dict[str, Any]] = []
-        self._defer_stop = False  # this cycle plans a step in place instead of the stop
+        self.defer_stop = False  # this cycle plans a step in place instead of the stop
         self._polygons: dict = {}  # polygon rows shared by the cycles' horizons
 
     # ----------------------------------------------------------------------------- commands
@@ -205,10 +205,10 @@ class VelocityWalker:
         feet = [FootRef.known(s) for s in self.supports]
         final = self.final
         stopping = (self.start is not None and self.command.is_zero and final is None
-                    and not self._defer_stop)
+                    and not self.defer_stop)
         if stopping:
             count, last = len(self.supports), self.supports[-1]
-            if (count >= 2 and _side_by_side(last, self.supports[-2], self.params.feet_spacing)
+            if (count >= 2 and side_by_side(last, self.supports[-2], self.params.feet_spacing)
                     and k <= self.start + (count - 1) * step):
                 final = count - 1
             else:
@@ -230,8 +230,11 @@ class VelocityWalker:
         plan = HorizonPlan(feet, timing, self.standing, self.params, self._polygons)
         return plan
 
-    def describe(self) -> tuple[HorizonPlan, VelocityCycle]:
-        """The horizon and the data of the current cycle's QP (nothing is advanced)."""
+    def describe(self, fine: bool = False) -> tuple[HorizonPlan, VelocityCycle]:
+        """The horizon and the data of the current cycle's QP (nothing is advanced).
+
+        ``fine``: at the finer key samples of :mod:`~mpcwalk.com.velocity.fallback`.
+        """
         plan = self.horizon()
         walking = self._walking(plan)
         heading = self._heading_reference()
@@ -241,7 +244,8 @@ class VelocityWalker:
         self._current_reference = instant_reference(np.arange(self.sample, self.sample + self.m),
                                                     self.sample, heading, self.command,
                                                     self.history, walking)
-        cycle = describe_cycle(plan, self.sample, self.com_state, reference, self.sampler,
+        sampler = self.fine_sampler if fine else self.sampler
+        cycle = describe_cycle(plan, self.sample, self.com_state, reference, sampler,
                                self.region, self.qp, mean, positions, stopping=not walking,
                                window_headings=headings)
         return plan, cycle
@@ -270,33 +274,23 @@ class VelocityWalker:
         """
         for _ in range(cycles):
             started = time.perf_counter()
-            plan, cycle = self.describe()
-            describe_time = time.perf_counter() - started
-            deferred = False
-            try:
-                solution = self.solve(cycle)
-            except NoSolutionFound:
-                if not (cycle.stopping and self.start is not None and self.final is None):
-                    raise
-                # The side-by-side landing cannot catch the CoM: step once more (zero velocity
-                # reference, the footstep chosen by the QP) and stop on the following step.
-                deferred, self._defer_stop = True, True
-                try:
-                    plan, cycle = self.describe()
-                    solution = self.solve(cycle)
-                finally:
-                    self._defer_stop = False
-            jerks, footsteps = self.builder.split(solution.x, cycle.footstep_count)
-            self._apply(plan, jerks[0], footsteps)
+            plan, cycle, solution, jerk, footsteps, fine, deferred = solve_cycle(self)
+            self.apply_cycle(plan, jerk, footsteps)
             self._cycles.append({
                 "cycle_time": time.perf_counter() - started,
-                "build_time": describe_time + solution.build_time, "solve_time": solution.solve_time,
+                "build_time": solution.build_time, "solve_time": solution.solve_time,
                 "status": solution.status, "iterations": solution.iterations,
                 "active_rows": solution.active_rows, "rows": solution.row_count,
                 "footstep_variables": cycle.footstep_count, "stop_deferred": deferred,
+                "fine_sampling": fine,
                 "command": (self.command.vx, self.command.vy, self.command.wz)})
 
-    def _apply(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
+    def reset_records(self) -> None:
+        """Start empty per-sample and per-cycle records (a probe copy's, :mod:`.stopping`)."""
+        self._states, self._jerks, self._centres, self._cycles = [], [], [], []
+
+    def apply_cycle(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
+        """Apply a cycle's first jerk for one MPC period and fix the footsteps whose swing begins."""
         k, m, pred = self.sample, self.m, self.pred
         fine = (np.einsum("jab,bd->jad", pred.state_from_state[:m], self.com_state)
                 + pred.state_from_input[:m, :, 0, None] * jerk)
@@ -390,8 +384,3 @@ class VelocityWalker:
         return WalkTrajectory.from_states(reference, np.concatenate(self._states),
                                           np.concatenate(self._jerks), self.name, diagnostics)
 
-
-def _side_by_side(step: Footstep, other: Footstep, spacing: float) -> bool:
-    dx, dy, dyaw = step.in_frame_of(other)
-    return abs(dx) < 1e-9 and abs(abs(dy) - spacing) < 1e-9 and abs(dyaw) < 1e-9 and (
-        (dy > 0) == (step.side is Side.LEFT))
