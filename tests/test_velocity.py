@@ -362,3 +362,30 @@ def test_cli_velocity_walk_feeds_the_whole_body(tmp_path):
     left, right = data["left_foot"][-1], data["right_foot"][-1]
     lateral = -math.sin(left[5]) * (left[0] - right[0]) + math.cos(left[5]) * (left[1] - right[1])
     assert lateral == pytest.approx(0.19, abs=1e-6) and abs(left[5] - right[5]) < 1e-9
+
+
+def test_vectorised_phases_match_the_scalar_rule():
+    """Timing.phases (the horizon's vectorised phases) equals Timing.phase sample by sample."""
+    from mpcwalk.com.velocity.horizon import KINDS, Timing
+
+    for timing in (Timing(20, 140, None, None), Timing(20, 140, 320, None), Timing(20, 140, 320, 3),
+                   Timing(10, 70, 45, 1)):
+        samples = np.arange(0, 1200)
+        kinds, indices, progress = timing.phases(samples)
+        for sample, kind, index, value in zip(samples, kinds, indices, progress):
+            expected = timing.phase(int(sample))
+            assert (KINDS[kind], index, value) == (expected[0], expected[1], pytest.approx(expected[2]))
+
+
+def test_whitening_kernel_against_numpy():
+    """The compiled Cholesky inverse equals numpy's inverse factor; not positive definite: False."""
+    from mpcwalk.com.velocity.whitening import cholesky_inverse
+
+    rng = np.random.default_rng(3)
+    factor = rng.normal(size=(34, 34))
+    hessian = factor @ factor.T + 1e-6 * np.eye(34)
+    out = np.empty((34, 34))
+    assert cholesky_inverse(hessian, out)
+    expected = np.linalg.inv(np.linalg.cholesky(hessian))
+    assert np.abs(out - expected).max() < 1e-9 * np.abs(expected).max()
+    assert not cholesky_inverse(-np.eye(3), np.empty((3, 3)))
