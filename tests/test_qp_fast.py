@@ -204,6 +204,20 @@ def test_every_constrained_cycle_agrees_with_proxsuite_and_casadi(walk):
             assert np.abs(solution.jerks[0] - expected).max() <= 1e-7 * scale, (name, state.cycle)
 
 
+def test_numpy_reference_loop_agrees_with_the_compiled_one_on_the_pushed_walk():
+    """kernel='numpy' (rows formed, numpy constraint generation) against the compiled loop."""
+    walk = constrained_walks()[0]
+    compiled, cycles = _constrained_cycles(walk)
+    reference = QpWalkingMpc(walk.params, replace(walk.qp_params, kernel="numpy"))
+    for state, output in cycles:
+        reference.reset()
+        solution = reference.solve(state, walk.reference)
+        assert solution.status == "DAQP_SOLVED" and solution.attempts == ("daqp cold: DAQP_SOLVED",)
+        scale = max(1.0, float(np.abs(output.jerks).max()))
+        assert np.abs(solution.jerks[0] - output.jerks[0]).max() <= 1e-9 * scale, state.cycle
+        assert solution.active_rows == output.active_rows, state.cycle
+
+
 def test_fallback_chain_survives_a_wrong_warm_solve_and_a_false_infeasible_cold_one(monkeypatch):
     walk = constrained_walks()[0]
     expected = {state.cycle: output for state, output in _constrained_cycles(walk)[1]}
