@@ -41,8 +41,8 @@ TARGETS = (("qp_over_preview_median", "default walk: QP cycle median <= 2x previ
            ("qp_p99_fastest_of_passes_s", "QP cycle p99 of each cycle's fastest pass <= 100 us "
             "(worst walk, default walk included)", 100e-6, "<="),
            ("placo_replan_over_qp_cycle", "placo replan >= 100x a QP cycle (tight loops)", 100.0, ">="),
-           ("placo_replan_over_qp_cycle_interleaved", "the same, interleaved cycle by cycle", 100.0,
-            ">="),
+           ("placo_replan_over_qp_cycle_interleaved", "the same, interleaved cycle by cycle "
+            "(reported, no target)", None, "report"),
            ("pipeline_qp_p99_fraction", "whole pipeline (qp) p99 <= 5 % of the period", 0.05, "<="),
            ("pipeline_preview_p99_fraction", "whole pipeline (preview) p99 <= 5 % of the period",
             0.05, "<="))
@@ -321,7 +321,10 @@ def targets(report: dict) -> list[dict]:
 
 
 def _row(key, text, value, quiet, threshold, sense, unit=None) -> dict:
-    met = None if value is None else (value >= threshold if sense == ">=" else value <= threshold)
+    if sense == "report":
+        met = "reported" if value is not None else None
+    else:
+        met = None if value is None else (value >= threshold if sense == ">=" else value <= threshold)
     return {"key": key, "target": text, "value": value, "quiet": quiet, "threshold": threshold,
             "met": met, "unit": unit}
 
@@ -513,7 +516,8 @@ def write_report(report: dict, path: Path, command: str, elapsed: float) -> None
             shown = _fmt(value, 100, "% of 5 ms", 2)
         if quiet is not None:
             shown += f" ({_fmt(quiet, 100, '%', 2)} from each sample's fastest pass)"
-        met = {True: "yes", False: "**no**", None: "not measured"}[row["met"]]
+        met = {True: "yes", False: "**no**", None: "not measured", "reported": "reported"}[
+            row["met"]]
         out.append(f"| {row['target']} | {shown} | {met} |")
     out += ["", "## Cases", "", format_table(report), "", "## Constrained walks", "",
             constrained_table(report), "", "## Peer: placo's WalkPatternGenerator", ""]

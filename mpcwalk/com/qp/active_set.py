@@ -8,8 +8,9 @@ is solved in the deviation ``d = w - w*``:
     \\min_d \\tfrac12 |d|^2 \\quad \\text{s.t.} \\quad l_r - C_r w^* \\le C_r d \\le u_r - C_r w^*
 
 (the Hessian is the identity, the linear term zero; the bounds are the rows' slacks). Every
-finite row is written once into buffers sized for the reference (:func:`fill_rows_numpy`, or the
-compiled :func:`~mpcwalk.com.qp.kernels.fill_rows`). DAQP is handed only a *working subset*: the
+finite row is written once into buffers sized for the reference (:func:`fill_rows_numpy`; the
+compiled path writes only the bounds, :func:`~mpcwalk.com.qp.kernels.fill_bounds`, and runs
+the loop below in :mod:`mpcwalk.com.qp.working_set`). DAQP is handed only a *working subset*: the
 rows violated or active at ``d = 0`` (plus, warm, the rows active in the previous cycle, with
 DAQP's ``sense`` marking them active). After each solve every row is evaluated at ``d``; rows
 it violates join the subset and DAQP solves again (constraint generation). The result is the

@@ -6,19 +6,29 @@ no row of the whole problem is violated. Each round of that loop used to be a do
 (a few microseconds each); here every round is one call of :func:`grow`, between two
 ``daqp.solve`` calls:
 
-1. :func:`start_working`: the rows violated or active at ``d = 0`` (slack below the tolerance),
-   plus the rows whose key was active in the previous cycle (DAQP's ``sense`` marks them
-   active, on the side of their previous multiplier), copied into the subset's buffers.
-2. DAQP solves the subset.
-3. :func:`grow` evaluates ``C d`` on every row of the index space (``C`` never formed,
-   :func:`~mpcwalk.com.qp.kernels.row_values`), sets the subset's ``sense`` from DAQP's
+1. :func:`start_working`: the rows whose key was active in the previous cycle (DAQP's ``sense``
+   marks them active, on the side of their previous multiplier), then the rows violated or
+   active at ``d = 0`` (slack below the tolerance), copied with their rows into the subset's
+   buffers.
+2. DAQP solves the subset (``daqp.solve`` without Hessian nor linear term: the least-distance
+   problem, :class:`~mpcwalk.com.qp.active_set.DeviationSolver`).
+3. :func:`grow` takes ``d = -C_W^T lambda`` from DAQP's multipliers (stationarity then holds
+   by construction; DAQP's own primal ``x`` must equal it, the stationarity residual), evaluates
+   ``C d`` on every row of the index space (``C`` never formed: row by row,
+   :func:`~mpcwalk.com.qp.kernels.row_values`, or from the Gram matrix of the rows' basis when
+   that is cheaper, long horizons with few active rows), sets the subset's ``sense`` from the
    multipliers (the next solve starts from this active set), and appends every violated row. A
    violated polygon row brings along the same edge at the other constrained samples of its
-   support phase, up to ``reach`` samples away: the ZMP that one active row pushes back tends
+   support phase (``reach`` samples away at most): the ZMP that one active row pushes back tends
    to leave the polygon by the same edge next to it, and each round saved is a DAQP call.
 4. When no row is violated, :func:`grow` returns the check of the result: largest violation
-   over every row, stationarity ``|d + C_W^T lambda|_inf`` (relative to
-   ``max(1, |d|_inf, |lambda|_inf)``) and complementarity (an active row off its bound).
+   over every row, the stationarity residual ``|x - d|_inf`` (relative to
+   ``max(1, |x|_inf, |lambda|_inf)``), the multipliers' signs and complementarity (an active
+   row off its bound, or active on an infinite bound), and the sorted keys of the active rows.
+
+With ``d = -C_W^T lambda``, a multiplier of the right sign on every active row, every row
+satisfied and every active row on its bound, ``(d, lambda)`` satisfies the KKT conditions of
+the whole QP: ``d`` is its unique solution (the Hessian is the identity).
 
 The numpy loop of :class:`~mpcwalk.com.qp.active_set.DeviationSolver` (``kernel='numpy'``) is
 the reference; tests/test_qp_fast.py checks both against proxsuite and casadi.
