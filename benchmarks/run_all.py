@@ -371,6 +371,33 @@ def qp_breakdown(reference) -> str:
         f"{d['fallbacks']['count']}"])
 
 
+def walk_profiles(missed: set, say) -> dict[str, str]:
+    """cProfile of every constrained walk with a missed speed target (mpcwalk functions)."""
+    found = {}
+    walks = {key[key.index("[") + 1: -1] for key in missed
+             if "[" in key and not key.startswith("constrained_fraction")}
+    for name in sorted(walks):
+        say(f"profile: {name} walk")
+        try:
+            if name == "velocity":
+                from mpcwalk.bench.velocity import velocity_passes
+
+                run = lambda: velocity_passes(1)  # noqa: E731
+            else:
+                from mpcwalk.bench.walks import constrained_walks, run_walk
+                from mpcwalk.com.mpc import QpWalkingMpc
+
+                walk = next(w for w in constrained_walks() if w.name == name)
+                mpc = QpWalkingMpc(walk.params, walk.qp_params)
+                run = lambda: run_walk(mpc, walk)  # noqa: E731, B023
+            run()  # compiled kernels loaded
+            found[f"{name} walk, cProfile: mpcwalk functions by own time"] = profile(
+                run, 14, "tottime", "mpcwalk")
+        except Exception as error:  # noqa: BLE001
+            found[f"{name} walk"] = f"unavailable: {type(error).__name__}: {error}"
+    return found
+
+
 def profiles(report: dict, rows: list[dict], say) -> dict[str, str]:
     """Profile the stages behind every missed (or unmeasured) target."""
     from mpcwalk.com.preview import PreviewController, compute_gains
@@ -378,17 +405,18 @@ def profiles(report: dict, rows: list[dict], say) -> dict[str, str]:
     _, params, reference = default_walk()
     found = {}
     missed = {row["key"] for row in rows if row["met"] is not True}
-    if missed & {"qp_p99_fraction", "placo_replan_over_qp_cycle", "pipeline_qp_p99_fraction"}:
+    if missed & {"qp_over_preview_median", "placo_replan_over_qp_cycle", "pipeline_qp_p99_fraction"}:
         say("profile: QP walk")
         try:
             from mpcwalk.com.mpc import QpWalkingMpc
 
             mpc = QpWalkingMpc(params)
             found["qp cycle: breakdown"] = qp_breakdown(reference)
-            found["qp walk (proxsuite), cProfile: mpcwalk functions by cumulative time"] = profile(
-                lambda: mpc.run(reference), 14, "cumulative", "mpcwalk")
+            found["qp walk (default back end), cProfile: mpcwalk functions by cumulative time"] = (
+                profile(lambda: mpc.run(reference), 14, "cumulative", "mpcwalk"))
         except Exception as error:  # noqa: BLE001
-            found["qp walk (proxsuite)"] = f"unavailable: {type(error).__name__}: {error}"
+            found["qp walk (default back end)"] = f"unavailable: {type(error).__name__}: {error}"
+    found.update(walk_profiles(missed, say))
     if missed & {"pipeline_qp_p99_fraction", "pipeline_preview_p99_fraction"}:
         say("profile: whole-body IK")
         from mpcwalk.body.robots import robot_description
