@@ -283,22 +283,27 @@ def row_values(d, steps, phases, count, end_phase, normals, zmp_input, accelerat
 
 
 @njit(cache=True, nogil=True)
-def fill_subset(indices, size, steps, phases, count, end_phase, normals, zmp_input,
-                acceleration_input, capture_input, with_acceleration, rows):  # pragma: no cover
-    """Write the rows ``indices[:size]`` of the index space into ``rows[:size]``."""
+def gather(indices, first, size, steps, phases, count, end_phase, normals, zmp_input,
+           acceleration_input, capture_input, with_acceleration, rows):  # pragma: no cover
+    """Write the rows ``indices[first:size]`` of the index space into ``rows[first:size]``.
+
+    Index space (:func:`mpcwalk.com.qp.active_set.fill_rows_numpy`): ZMP rows ``s E + e``,
+    then the x and y acceleration rows, then the capture-point rows.
+    """
     n = zmp_input.shape[1]
     edges = normals.shape[1]
     zmp_rows = count * edges
-    for position in range(size):
+    for position in range(first, size):
         index = indices[position]
         for c in range(2 * n):
             rows[position, c] = 0.0
         if index < zmp_rows:
             s, e = index // edges, index % edges
             row, phase = steps[s] - 1, phases[s]
+            nx, ny = normals[phase, e, 0], normals[phase, e, 1]
             for c in range(n):
-                rows[position, c] = normals[phase, e, 0] * zmp_input[row, c]
-                rows[position, n + c] = normals[phase, e, 1] * zmp_input[row, c]
+                rows[position, c] = nx * zmp_input[row, c]
+                rows[position, n + c] = ny * zmp_input[row, c]
             continue
         index -= zmp_rows
         if with_acceleration:
@@ -311,3 +316,11 @@ def fill_subset(indices, size, steps, phases, count, end_phase, normals, zmp_inp
         for c in range(n):
             rows[position, c] = normals[end_phase, index, 0] * capture_input[c]
             rows[position, n + c] = normals[end_phase, index, 1] * capture_input[c]
+
+
+@njit(cache=True, nogil=True)
+def fill_subset(indices, size, steps, phases, count, end_phase, normals, zmp_input,
+                acceleration_input, capture_input, with_acceleration, rows):  # pragma: no cover
+    """Write the rows ``indices[:size]`` of the index space into ``rows[:size]``."""
+    gather(indices, 0, size, steps, phases, count, end_phase, normals, zmp_input,
+           acceleration_input, capture_input, with_acceleration, rows)
