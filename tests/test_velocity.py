@@ -158,6 +158,7 @@ def last_landing(trajectory, plan):
 @pytest.mark.parametrize(("command", "stop_time", "deferred"), [
     ((0.2, 0.0, 0.0), 6.0, False),
     ((0.0, 0.1, 0.0), 6.4, True),  # just before a leading-foot swing: one more step first
+    ((0.0, 0.1, 0.0), 4.8, False),  # ended in an infeasible QP before the capture-point rows
     ((0.2, 0.0, 0.2), 6.1, False),
 ])
 def test_zero_command_stops_side_by_side_and_at_rest(command, stop_time, deferred):
@@ -184,23 +185,25 @@ def test_zero_command_stops_side_by_side_and_at_rest(command, stop_time, deferre
         walker.set_velocity(0.1, 0.0, 0.0)
 
 
-def test_stop_just_before_a_leading_step_is_caught():
-    """A lateral walk stopped 0.2 s before its leading foot lifts (it used to end infeasible).
+def test_stop_caught_at_the_edge_of_the_final_hull():
+    """A mixed walk stopped at 6.5 s: every QP solved (finer key samples once), feet side by side.
 
-    The capture-point rows keep every stopping plan's tail feasible (no QP fails); the CoM is
-    caught at the edge of the final hull and rests later than 1.5 s (about 2 s) after landing.
+    The CoM is caught with its capture point at the edge of the final hull and rests late
+    (0.36 m/s 1.5 s after the landing, below 1 mm/s by 3 s: one of the six slow stops of
+    benchmarks/velocity_stops.py; the issue's 1.5 s is not met there).
     """
     walker = VelocityWalker()
-    walker.set_velocity(0.0, 0.1, 0.0)
-    walker.advance_to(4.8)
+    walker.set_velocity(0.1, -0.08, 0.25)
+    walker.advance_to(6.5)
     walker.set_velocity(0.0, 0.0, 0.0)
-    walker.advance_to(9.0)
+    walker.advance_to(11.0)
     trajectory, plan = walker.trajectory(), walker.plan
     left, right = plan.final_feet()
     dx, dy, dyaw = right.in_frame_of(left)
     assert abs(dx) < 1e-9 and abs(dyaw) < 1e-9 and dy == pytest.approx(-0.19, abs=1e-9)
     assert zmp_violation(trajectory) <= 1e-7
-    rest = last_landing(trajectory, plan) + int(round(2.5 / trajectory.params.sampling_period))
+    assert any(trajectory.diagnostics["fine_sampling"])
+    rest = last_landing(trajectory, plan) + int(round(3.0 / trajectory.params.sampling_period))
     assert np.linalg.norm(trajectory.com_velocity[rest:, :2], axis=1).max() < 1e-3
 
 

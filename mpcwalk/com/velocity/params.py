@@ -248,6 +248,13 @@ class VelocityQpParameters:
             or ``'clamp'`` (clamp and warn with :class:`~mpcwalk.errors.VelocityClampedWarning`).
         start_delay: Time from the first non-zero command to the first ZMP shift [s], so that
             the horizon sees the first step coming (never earlier than the initial phase).
+        start_ramp_time: Time over which the velocity reference rises linearly from zero, at
+            the first ZMP shift, to the command [s], and moves to a new command while walking
+            (0: at once). With a step from standing the CoM, asked for
+            the command at once from rest, overshoots and the first steps are long (swings of
+            0.43 m against 0.32 m in steady walking at 0.2 m/s; 0.50 m with 0.1 rad/s, which
+            takes hrp2like's knee to 1.4 times its speed limit); over two steps (1.6 s) the
+            first swings are 0.26 and 0.32 m.
         residual_tolerance: Largest constraint violation [m] and relative dual residual
             accepted from a solver.
     """
@@ -267,6 +274,7 @@ class VelocityQpParameters:
     solver: str = "daqp"
     on_infeasible_command: str = "error"
     start_delay: float = 0.8
+    start_ramp_time: float = 1.6
     residual_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
@@ -283,7 +291,7 @@ class VelocityQpParameters:
                      "horizon_time", "max_com_acceleration", "residual_tolerance"):
             if getattr(self, name) <= 0.0:
                 raise ParameterError(name, getattr(self, name), "must be > 0")
-        for name in ("zmp_margin", "start_delay", "stop_position_weight"):
+        for name in ("zmp_margin", "start_delay", "stop_position_weight", "start_ramp_time"):
             if getattr(self, name) < 0.0:
                 raise ParameterError(name, getattr(self, name), "must be >= 0")
         if self.points_per_period < 1:

@@ -4,10 +4,13 @@ The heading reference integrates the yaw-rate command from ``origin = max(now, s
 current sample, or the first ZMP shift if it is still ahead): ``theta(k) = theta_now + w_z T
 max(0, k - origin)``; standing, stopping or at a zero command it stays ``theta_now``. The
 velocity reference at a future sample is the command rotated by the heading there; at a past
-sample it is what was used then (:class:`WalkHistory`). A mean-velocity window of ``w``
-samples ending at MPC sample ``e`` has the mean of the references at its MPC samples inside
-``(e - w, e]``, the heading of its middle ``e - w / 2``, and, when it starts now or in the
-past, the CoM position at its start.
+sample it is what was used then (:class:`WalkHistory`). The commanded ``(vx, vy)`` is rate
+limited: from standing it ramps linearly from zero at the first ZMP shift to the command over
+``start_ramp_time`` (:class:`~mpcwalk.com.velocity.params.VelocityQpParameters`), and a new
+command while walking is reached the same way from the reference in force when it came. A
+mean-velocity window of ``w`` samples ending at MPC sample ``e`` has the mean of the references
+at its MPC samples inside ``(e - w, e]``, the heading of its middle ``e - w / 2``, and, when it
+starts now or in the past, the CoM position at its start.
 """
 
 from __future__ import annotations
@@ -57,24 +60,44 @@ class WalkHistory:
 
 @dataclass(frozen=True)
 class HeadingReference:
-    """``theta(k)`` of the module docstring.
+    """``theta(k)`` of the module docstring, and the start ramp of the commanded speed.
 
     Attributes:
         heading: Heading now [rad].
         rate: Yaw rate [rad/s] (0 when not walking).
         origin: Sample from which it turns.
         period: Sampling period [s].
+        ramp_start: Sample at which the ramp starts: the first ZMP shift, or the command change.
+        ramp_samples: Samples over which the velocity reference moves to the command (0: at
+            once).
+        ramp_from: ``(vx, vy)`` [m/s], robot frame, the ramp starts from (zero from standing,
+            the reference in force when the command changed).
     """
 
     heading: float
     rate: float
     origin: int
     period: float
+    ramp_start: int = 0
+    ramp_samples: int = 0
+    ramp_from: tuple[float, float] = (0.0, 0.0)
 
     def at(self, samples: np.ndarray) -> np.ndarray:
         """Headings [rad] at absolute ``samples``."""
         elapsed = np.maximum(np.asarray(samples) - self.origin, 0)
         return self.heading + self.rate * self.period * elapsed
+
+    def speed_scale(self, samples: np.ndarray) -> np.ndarray | float:
+        """Progress ``s`` in [0, 1] of the ramp at ``samples`` (1 after it)."""
+        if self.ramp_samples <= 0:
+            return 1.0
+        return np.clip((np.asarray(samples) - self.ramp_start) / self.ramp_samples, 0.0, 1.0)
+
+    def speed(self, command: VelocityCommand, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Commanded ``(vx, vy)`` [m/s], robot frame, at ``samples``: ``from + s (command - from)``."""
+        progress = self.speed_scale(samples)
+        vx, vy = self.ramp_from
+        return vx + progress * (command.vx - vx), vy + progress * (command.vy - vy)
 
 
 def instant_reference(samples: np.ndarray, now: int, heading: HeadingReference,
@@ -88,9 +111,10 @@ def instant_reference(samples: np.ndarray, now: int, heading: HeadingReference,
     if walking:
         future = samples >= heading.origin
         angle = heading.at(samples[future])
+        vx, vy = heading.speed(command, samples[future])
         cos, sin = np.cos(angle), np.sin(angle)
-        reference[future, 0] = cos * command.vx - sin * command.vy
-        reference[future, 1] = sin * command.vx + cos * command.vy
+        reference[future, 0] = cos * vx - sin * vy
+        reference[future, 1] = sin * vx + cos * vy
     return reference
 
 

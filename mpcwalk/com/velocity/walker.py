@@ -119,6 +119,7 @@ class VelocityWalker:
         self.reset_records()
         self.history = WalkHistory()  # CoM position, velocity and heading reference per sample
         self.defer_stop = False  # this cycle plans a step in place instead of the stop
+        self._ramp: tuple[tuple[float, float], int | None] = ((0.0, 0.0), None)  # from, start
         self._polygons: dict = {}  # polygon rows shared by the cycles' horizons
 
     # ----------------------------------------------------------------------------- commands
@@ -158,6 +159,10 @@ class VelocityWalker:
             raise CommandError(":setVelReference", f"the walk is stopping (its last step began "
                                f"before t = {self.time:.3f} s); a stopped walker does not restart: "
                                "start a new VelocityWalker from its final feet")
+        if self.start is not None and self.sample > self.start and not self.command.is_zero:
+            reference = self._heading_reference()  # ramp on from the speed commanded now
+            self._ramp = (tuple(float(v) for v in reference.speed(self.command, self.sample)),
+                          self.sample)
         self.command = command
         return command
 
@@ -192,8 +197,11 @@ class VelocityWalker:
     def _heading_reference(self) -> HeadingReference:
         moving = not (self.start is None or self.stopped or self.command.is_zero)
         origin = max(self.sample, self.start or 0)
-        return HeadingReference(self.heading, self.command.wz if moving else 0.0, origin,
-                                self.params.sampling_period)
+        period = self.params.sampling_period
+        ramp_from, ramp_start = self._ramp
+        return HeadingReference(self.heading, self.command.wz if moving else 0.0, origin, period,
+                                (self.start or 0) if ramp_start is None else ramp_start,
+                                round(self.qp.start_ramp_time / period), ramp_from)
 
     def _heading_at(self, sample: int) -> float:
         return float(self._heading_reference().at(sample))
