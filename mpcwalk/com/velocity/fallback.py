@@ -23,6 +23,8 @@ a copy of the walker before the stop is taken.
 from __future__ import annotations
 
 import copy
+import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -51,8 +53,11 @@ def commits_stop(walker: Any, plan: HorizonPlan) -> bool:
 
 def _attempt(walker: Any, fine: bool, probe: bool):
     """``(plan, cycle, solution, jerk, footsteps)`` of one attempt; raises NoSolutionFound."""
+    start = time.perf_counter()
     plan, cycle = walker.describe(fine)
+    described = time.perf_counter() - start
     solution = walker.solve(cycle)
+    solution = replace(solution, build_time=solution.build_time + described)
     jerks, footsteps = walker.builder.split(solution.x, cycle.footstep_count)
     if probe and commits_stop(walker, plan) and not next_cycle_feasible(walker, plan, jerks[0],
                                                                         footsteps):
