@@ -319,3 +319,51 @@ def test_default_walk_replanned_from_the_measured_state():
     assert result.summary["upright"], result.summary
     assert np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2]) < 0.01
     assert result.summary["generator_failures"] == 0
+
+
+def test_infeasible_observed_state_gets_the_softened_qp_jerk():
+    """An observed CoM 0.6 m/s off sideways leaves the QP without a solution: the loop applies the
+    first jerk of the softened QP (its penalised optimum, checked against clarabel in
+    tests/test_qp_soft.py), held for the MPC period; without the fallback it holds the last jerk."""
+    from dataclasses import replace
+
+    from mpcwalk.com.pipeline import automatic_qp_parameters
+    from mpcwalk.com.qp.soft import solve_soft
+    from mpcwalk.sim.loop import DEFAULT_QP_SOLVER, LoopGenerator
+    from mpcwalk.sim.setup import default_plan
+    from mpcwalk.steps.reference import zmp_reference
+
+    params = robot_walking_parameters(None, "hrp2like")
+    reference = zmp_reference(default_plan(params), params)
+    qp = replace(automatic_qp_parameters(params)[0], solver=DEFAULT_QP_SOLVER)
+    answers = []
+    for soften in (True, False):
+        loop = LoopGenerator("qp", params, qp, soften=soften)
+        state = loop.start(reference.zmp[0])
+        for _ in range(400):  # into the walk, on the plan
+            state, _ = loop.cycle(state, state.com_state.copy(), reference)
+        while loop.held:
+            state, _ = loop.cycle(state, state.com_state.copy(), reference)
+        observed = state.com_state.copy()
+        observed[1, 1] += 0.6
+        query = type(state)(observed, state.previous_jerk, state.sample, state.cycle)
+        data = loop.streaming.cycle_data(query, reference)
+        problem = loop.streaming.condensed.build(data)
+        assert problem.primal_residual(solve_soft(problem).x) > 1e-3  # no jerk meets every row
+        following, _ = loop.cycle(state, observed, reference)
+        answers.append((loop, state, following, data, problem))
+    (soft_loop, state, following, data, problem), (hard_loop, held_state, held, _, _) = answers
+    expected = soft_loop.streaming.condensed.jerks(solve_soft(problem).x, data)[0]
+    np.testing.assert_allclose(following.previous_jerk, expected, atol=1e-9)
+    assert soft_loop.softened == 1 and len(soft_loop.failures) == 1
+    assert soft_loop.held == soft_loop.solve_every - 1
+    np.testing.assert_allclose(held.previous_jerk, held_state.previous_jerk)
+    assert hard_loop.softened == 0 and len(hard_loop.failures) == 1
+
+
+def test_g1_walks_the_default_walk_on_a_stiffer_ground():
+    """On a 10 ms contact G1's 5 cm soles roll less than gravity tips it (README, closed loop):
+    the default loop walks the default walk. On the default 20 ms contact it does not."""
+    result = simulate(robot="g1", generator="qp", sim=SimulationParameters(contact_time_constant=0.01))
+    assert result.summary["upright"], result.summary
+    assert np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2]) < 0.01

@@ -45,6 +45,7 @@ from ..com.cart_table import CartTable
 from ..com.online import PreviewStreaming
 from ..com.pipeline import automatic_qp_parameters, make_generator
 from ..com.qp.params import QpParameters
+from ..com.qp.soft import soft_cycle_jerks
 from ..errors import NoSolutionFound, ParameterError
 from ..params import PreviewWeights, WalkingParameters
 from ..steps.footsteps import FootstepPlan
@@ -86,7 +87,7 @@ class LoopGenerator:
     """The CoM generator of the closed loop: its law on the observed state, its model advanced by it."""
 
     def __init__(self, name: str, params: WalkingParameters, qp: QpParameters | None,
-                 every_cycle: bool = False, weights: PreviewWeights | None = None):
+                 every_cycle: bool = False, weights: PreviewWeights | None = None, soften: bool = True):
         generator = make_generator(name, params, qp, weights)
         self.solve_every = 1 if every_cycle or name == "preview" else generator.cycle_samples
         self.held = 0  # samples left on the current QP jerk
@@ -98,6 +99,7 @@ class LoopGenerator:
         model = CartTable(params.sampling_period, params.com_height, params.gravity)
         self.state_matrix, self.input_matrix = model.state_matrix, model.input_matrix
         self.failures: list[str] = []
+        self.soften, self.softened = soften, 0  # softened QP when the hard one has no solution
 
     def start(self, com_xy: np.ndarray) -> Any:
         """The generator's state at rest above ``com_xy`` [m]."""
@@ -128,9 +130,15 @@ class LoopGenerator:
             output = self.streaming.cycle(query, reference)
             self.held = self.solve_every - 1
         except NoSolutionFound as error:
-            # Keep the previous plan for this sample: hold the last jerk (counted in the summary).
             self.failures.append(f"sample {state.sample}: {error.status}")
-            jerk = state.previous_jerk
+            jerk = state.previous_jerk  # hold the last jerk (counted in the summary) ...
+            if self.soften and self.name == "qp":  # ... or the softened QP's (com/qp/soft.py)
+                try:
+                    jerk = soft_cycle_jerks(self.streaming, query, reference)[0][0].copy()
+                    self.softened += 1
+                    self.held = self.solve_every - 1
+                except NoSolutionFound:
+                    pass
             following = self.state_matrix @ internal + np.outer(self.input_matrix, jerk)
             return type(state)(following, jerk, state.sample + 1, state.cycle + 1), zmp
         jerk = output.jerks[0].copy()
@@ -205,7 +213,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     else:
         tracker = WholeBodyTracker(body, reference, period)
         q_command = tracker.start(planned.com_position[0])
-        loop_generator = LoopGenerator(generator, params, qp, control.replan_every_cycle, weights)
+        loop_generator = LoopGenerator(generator, params, qp, control.replan_every_cycle, weights,
+                                       control.soft_fallback)
         state = loop_generator.start(reference.zmp[0])
         stab = DcmStabilizer(stabilizer, omega, period)
         predicted = state.com_state.copy()
@@ -326,6 +335,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     failures = [] if open_loop else loop_generator.failures
     result.summary["generator_failures"] = len(failures)
     result.summary["generator_failure_first"] = failures[0] if failures else None
+    result.summary["generator_softened"] = 0 if open_loop else loop_generator.softened
     return result
 
 

@@ -211,6 +211,10 @@ class ControlParameters:
         jerk_weight: Preview control's jerk weight :math:`R` in the closed loop, its offline
             plan included (None: the seed's 1e-6; the QP's weights are its ``QpParameters``). It
             sets the law's bandwidth: README, "closed loop".
+        soft_fallback: When the QP has no solution from the observed state, apply the first jerk
+            of the same QP with its inequality rows softened under an exact L1 penalty
+            (:mod:`mpcwalk.com.qp.soft`: the hard solution whenever one exists, otherwise the
+            least violation the cost allows); False: hold the last jerk.
     """
 
     position_feedback: float = 0.0
@@ -224,6 +228,7 @@ class ControlParameters:
     tracking_lag: float = 0.0
     innovation_filter_time: float = 0.0
     jerk_weight: float | None = None
+    soft_fallback: bool = True
 
     def __post_init__(self) -> None:
         check_finite(self)
