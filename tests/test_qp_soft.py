@@ -28,15 +28,15 @@ def cycle(offset_y: float, velocity_y: float = 0.0, sample: int = 200):
 
 
 def hard_solution(problem):
-    """The hard QP by scipy's SLSQP from the soft optimum's neighbourhood (independent solver)."""
+    """The hard QP by scipy's SLSQP (an independent solver), from zero."""
     rows = np.isfinite(problem.u)
     C, u = problem.C[rows], problem.u[rows]
-    result = minimize(lambda z: 0.5 * z @ problem.H @ z + problem.g @ z, np.zeros(len(problem.g)),
-                      jac=lambda z: problem.H @ z + problem.g, method="SLSQP",
-                      constraints=[{"type": "ineq", "fun": lambda z: u - C @ z, "jac": lambda z: -C}]
-                      + ([{"type": "eq", "fun": lambda z: problem.A @ z - problem.b}] if len(problem.b) else []),
-                      options={"maxiter": 500, "ftol": 1e-14})
-    return result
+    constraints = [{"type": "ineq", "fun": lambda z: u - C @ z, "jac": lambda z: -C}]
+    if len(problem.b):
+        constraints.append({"type": "eq", "fun": lambda z: problem.A @ z - problem.b})
+    return minimize(lambda z: 0.5 * z @ problem.H @ z + problem.g @ z, np.zeros(len(problem.g)),
+                    jac=lambda z: problem.H @ z + problem.g, method="SLSQP", constraints=constraints,
+                    options={"maxiter": 500, "ftol": 1e-14})
 
 
 def test_feasible_cycle_gives_the_hard_solution():
