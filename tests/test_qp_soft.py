@@ -31,7 +31,10 @@ def hard_solution(problem):
     """The hard QP by scipy's SLSQP (an independent solver), from zero."""
     rows = np.isfinite(problem.u)
     C, u = problem.C[rows], problem.u[rows]
-    constraints = [{"type": "ineq", "fun": lambda z: u - C @ z, "jac": lambda z: -C}]
+    low = np.isfinite(problem.l)
+    D, lo = problem.C[low], problem.l[low]
+    constraints = [{"type": "ineq", "fun": lambda z: u - C @ z, "jac": lambda z: -C},
+                   {"type": "ineq", "fun": lambda z: D @ z - lo, "jac": lambda z: D}]
     if len(problem.b):
         constraints.append({"type": "eq", "fun": lambda z: problem.A @ z - problem.b})
     return minimize(lambda z: 0.5 * z @ problem.H @ z + problem.g @ z, np.zeros(len(problem.g)),
