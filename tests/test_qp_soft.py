@@ -96,11 +96,48 @@ def test_infeasible_cycle_gives_the_penalised_optimum():
     cost = lambda z: 0.5 * z @ problem.H @ z + problem.g @ z  # noqa: E731
     assert violation <= lp_violation + (cost(least.x[:n]) - cost(soft.x)) / DEFAULT_PENALTY + 1e-7
     assert violation < 1.1 * lp_violation
-    jerks, _ = soft_cycle_jerks(mpc, state, reference)
+    jerks, _ = soft_cycle_jerks(mpc, state, reference, norm="l1")
     np.testing.assert_allclose(jerks, mpc.condensed.jerks(soft.x, data), atol=1e-9)
+
+
+def test_linf_softening_gives_the_hard_solution_or_the_least_largest_violation():
+    """One slack for every row: the hard solution when feasible, otherwise the penalised optimum
+    (clarabel) with the largest violation within cost / penalty of the least (HiGHS LP)."""
+    import qpsolvers
+
+    from mpcwalk.com.qp.soft import DEFAULT_PENALTY
+
+    _, _, _, _, feasible = cycle(0.0)
+    hard = hard_solution(feasible)
+    soft = solve_soft(feasible, norm="linf")
+    assert soft.violation < 1e-9 and soft.slacks.shape == (1,)
+    np.testing.assert_allclose(soft.x, hard.x, atol=1e-4 * max(1.0, np.abs(hard.x).max()))
+    _, _, _, _, problem = cycle(0.03, 0.6)
+    upper, lower = np.isfinite(problem.u), np.isfinite(problem.l)
+    n = len(problem.g)
+    G = np.vstack([np.hstack([problem.C[upper], -np.ones((upper.sum(), 1))]),
+                   np.hstack([-problem.C[lower], -np.ones((lower.sum(), 1))]),
+                   np.concatenate([np.zeros(n), [-1.0]])[None, :]])
+    h = np.concatenate([problem.u[upper], -problem.l[lower], [0.0]])
+    least = linprog(np.concatenate([np.zeros(n), [1.0]]), A_ub=G, b_ub=h,
+                    bounds=[(None, None)] * (n + 1), method="highs")
+    assert least.status == 0 and least.fun > 1e-3
+    soft = solve_soft(problem, norm="linf")
+    largest = max(float(np.max(problem.C[upper] @ soft.x - problem.u[upper])),
+                  float(np.max(problem.l[lower] - problem.C[lower] @ soft.x)) if lower.any() else 0.0)
+    assert largest == pytest.approx(soft.violation, rel=1e-6)
+    P = np.zeros((n + 1, n + 1))
+    P[:n, :n] = problem.H
+    other = qpsolvers.solve_qp(P, np.concatenate([problem.g, [DEFAULT_PENALTY]]), G, h, solver="clarabel")
+    cost = lambda z: 0.5 * z @ problem.H @ z + problem.g @ z  # noqa: E731
+    objective = cost(soft.x) + DEFAULT_PENALTY * soft.violation
+    assert objective <= cost(other[:n]) + DEFAULT_PENALTY * other[n] + 1e-6 * abs(objective)
+    assert soft.violation <= least.fun + (cost(least.x[:n]) - cost(soft.x)) / DEFAULT_PENALTY + 1e-7
 
 
 def test_penalty_must_be_positive():
     _, _, _, _, problem = cycle(0.0)
     with pytest.raises(ParameterError):
         solve_soft(problem, penalty=0.0)
+    with pytest.raises(ParameterError):
+        solve_soft(problem, norm="l2")

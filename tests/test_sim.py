@@ -323,7 +323,7 @@ def test_default_walk_replanned_from_the_measured_state():
 
 def test_infeasible_observed_state_gets_the_softened_qp_jerk():
     """An observed CoM 0.6 m/s off sideways leaves the QP without a solution: the loop applies the
-    first jerk of the softened QP (its penalised optimum, checked against clarabel in
+    first jerk of the softened QP (L-infinity: its penalised optimum, checked against clarabel in
     tests/test_qp_soft.py), held for the MPC period; without the fallback it holds the last jerk."""
     from dataclasses import replace
 
@@ -353,7 +353,7 @@ def test_infeasible_observed_state_gets_the_softened_qp_jerk():
         following, _ = loop.cycle(state, observed, reference)
         answers.append((loop, state, following, data, problem))
     (soft_loop, state, following, data, problem), (hard_loop, held_state, held, _, _) = answers
-    expected = soft_loop.streaming.condensed.jerks(solve_soft(problem).x, data)[0]
+    expected = soft_loop.streaming.condensed.jerks(solve_soft(problem, norm="linf").x, data)[0]
     np.testing.assert_allclose(following.previous_jerk, expected, atol=1e-9)
     assert soft_loop.softened == 1 and len(soft_loop.failures) == 1
     assert soft_loop.held == soft_loop.solve_every - 1

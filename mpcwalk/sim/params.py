@@ -212,9 +212,10 @@ class ControlParameters:
             plan included (None: the seed's 1e-6; the QP's weights are its ``QpParameters``). It
             sets the law's bandwidth: README, "closed loop".
         soft_fallback: When the QP has no solution from the observed state, apply the first jerk
-            of the same QP with its inequality rows softened under an exact L1 penalty
-            (:mod:`mpcwalk.com.qp.soft`: the hard solution whenever one exists, otherwise the
-            least violation the cost allows); False: hold the last jerk.
+            of the same QP with its inequality rows softened under an exact penalty on their
+            largest violation (:func:`mpcwalk.com.qp.soft.soft_cycle_jerks`: the hard solution
+            whenever one exists, otherwise the least violation the cost allows); False: hold
+            the last jerk.
     """
 
     position_feedback: float = 0.0

@@ -11,7 +11,10 @@ condensed problem :math:`\min \tfrac12 z^T H z + g^T z` s.t. :math:`A z = b`, :m
     \min_{z, s} \; \tfrac12 z^T H z + g^T z + \rho\, \mathbf 1^T s + \tfrac12 \mu\, s^T s
     \quad \text{s.t.} \quad A z = b, \quad l - s \le C z \le u + s, \quad s \ge 0 .
 
-The L1 penalty is *exact* (Fletcher, "Practical Methods of Optimization", 2nd ed., 1987,
+With ``norm="linf"`` a single slack bounds every row's violation (:math:`l - s\mathbf 1 \le C z
+\le u + s\mathbf 1`, :math:`\rho s`): the largest violation is penalised, which is exact as
+well (for :math:`\rho` above the sum of the multipliers) and costs one variable instead of one
+per row. The L1 penalty is *exact* (Fletcher, "Practical Methods of Optimization", 2nd ed., 1987,
 section 14.3; Kerrigan and Maciejowski, "Soft constraints and exact penalty functions in model
 predictive control", UKACC 2000): when :math:`\rho` exceeds the largest Lagrange multiplier of
 the hard problem, the softened problem's solution *is* the hard one whenever the hard problem is
@@ -43,6 +46,9 @@ DEFAULT_PENALTY = 1.0e3
 #: penalty stays exact.
 SLACK_CURVATURE = 1.0e-6
 
+#: The violation norms penalised (:func:`solve_soft`).
+NORMS = ("l1", "linf")
+
 #: Stand-in for an infinite bound in DAQP's rows.
 INFINITE = 1.0e30
 
@@ -53,29 +59,34 @@ class SoftSolution:
 
     Attributes:
         x: ``(n,)`` decision variables.
-        slacks: ``(m,)`` violation of each finite side of the inequality rows (0 where it holds):
-            the upper sides first, then the lower ones.
-        rows: Index in ``problem.C`` of the row of each slack.
+        slacks: With ``norm="l1"``, ``(m,)`` violation of each finite inequality row (0 where it
+            holds); with ``"linf"``, ``(1,)`` the largest.
+        rows: Index in ``problem.C`` of the row of each slack (``"l1"``; empty for ``"linf"``).
         status: DAQP's status.
+        norm: ``"l1"`` or ``"linf"``.
     """
 
     x: np.ndarray
     slacks: np.ndarray
     rows: np.ndarray
     status: str
+    norm: str = "l1"
 
     @property
     def violation(self) -> float:
-        """Total violation :math:`\\mathbf 1^T s` of the inequality rows."""
+        """Total (``"l1"``) or largest (``"linf"``) violation of the inequality rows."""
         return float(self.slacks.sum())
 
 
-def solve_soft(problem: QpProblem, penalty: float = DEFAULT_PENALTY) -> SoftSolution:
+def solve_soft(problem: QpProblem, penalty: float = DEFAULT_PENALTY, norm: str = "l1") -> SoftSolution:
     """Solve the softened problem (module docstring).
 
     Args:
         problem: The hard QP (padding rows with ``u = +inf`` are left out).
         penalty: :math:`\\rho` > 0.
+        norm: ``"l1"``, one slack per row (the total violation penalised), or ``"linf"``, one
+            slack for every row (the largest violation penalised: one variable more than the
+            hard QP, so about as fast to solve).
 
     Raises:
         ParameterError: If the penalty is not a positive finite number.
@@ -83,6 +94,8 @@ def solve_soft(problem: QpProblem, penalty: float = DEFAULT_PENALTY) -> SoftSolu
     """
     if not (np.isfinite(penalty) and penalty > 0.0):
         raise ParameterError("penalty", penalty, "a finite number > 0")
+    if norm not in NORMS:
+        raise ParameterError("norm", norm, " or ".join(NORMS))
     import daqp  # noqa: PLC0415  (the qp extra)
 
     from .daqp_backend import daqp_status  # noqa: PLC0415
@@ -91,17 +104,18 @@ def solve_soft(problem: QpProblem, penalty: float = DEFAULT_PENALTY) -> SoftSolu
     n, m, n_eq = problem.H.shape[0], len(rows), len(problem.b)
     upper_rows = np.flatnonzero(np.isfinite(problem.u[rows]))
     lower_rows = np.flatnonzero(np.isfinite(problem.l[rows]))
-    hessian = np.zeros((n + m, n + m))
+    slack = np.eye(m) if norm == "l1" else np.ones((m, 1))  # row i's violation <= (S s)_i
+    p = slack.shape[1]
+    hessian = np.zeros((n + p, n + p))
     hessian[:n, :n] = problem.H
-    hessian[n:, n:] = SLACK_CURVATURE * np.eye(m)
-    gradient = np.concatenate([problem.g, np.full(m, float(penalty))])
-    slack = np.eye(m)
-    general = np.vstack([np.hstack([problem.C[rows][upper_rows], -slack[upper_rows]]),  # C z - s <= u
-                         np.hstack([problem.C[rows][lower_rows], slack[lower_rows]]),  # C z + s >= l
-                         np.hstack([problem.A, np.zeros((n_eq, m))])])
-    upper = np.concatenate([np.full(n + m, INFINITE), problem.u[rows][upper_rows],
+    hessian[n:, n:] = SLACK_CURVATURE * np.eye(p)
+    gradient = np.concatenate([problem.g, np.full(p, float(penalty))])
+    general = np.vstack([np.hstack([problem.C[rows][upper_rows], -slack[upper_rows]]),  # C z - S s <= u
+                         np.hstack([problem.C[rows][lower_rows], slack[lower_rows]]),  # C z + S s >= l
+                         np.hstack([problem.A, np.zeros((n_eq, p))])])
+    upper = np.concatenate([np.full(n + p, INFINITE), problem.u[rows][upper_rows],
                             np.full(len(lower_rows), INFINITE), problem.b])
-    lower = np.concatenate([np.full(n, -INFINITE), np.zeros(m), np.full(len(upper_rows), -INFINITE),
+    lower = np.concatenate([np.full(n, -INFINITE), np.zeros(p), np.full(len(upper_rows), -INFINITE),
                             problem.l[rows][lower_rows], problem.b])
     sense = np.zeros(len(upper), dtype=np.int32)
     sense[len(upper) - n_eq:] = 5  # equality rows: active and immutable
@@ -110,18 +124,19 @@ def solve_soft(problem: QpProblem, penalty: float = DEFAULT_PENALTY) -> SoftSolu
     if exitflag != 1:
         raise NoSolutionFound(status, None, problem, "the softened QP")
     z = np.asarray(x, dtype=float)
-    return SoftSolution(z[:n], np.maximum(z[n:], 0.0), rows, status)
+    return SoftSolution(z[:n], np.maximum(z[n:], 0.0), rows if norm == "l1" else rows[:0], status, norm)
 
 
-def soft_cycle_jerks(mpc: Any, state: Any, reference: Any,
-                     penalty: float = DEFAULT_PENALTY) -> tuple[np.ndarray, SoftSolution]:
+def soft_cycle_jerks(mpc: Any, state: Any, reference: Any, penalty: float = DEFAULT_PENALTY,
+                     norm: str = "linf") -> tuple[np.ndarray, SoftSolution]:
     """The jerks ``(N, 2)`` of one cycle of a :class:`~mpcwalk.com.mpc.QpWalkingMpc`, softened.
 
     The cycle's data and hard problem come from the controller's public methods
     (:meth:`~mpcwalk.com.mpc.QpWalkingMpc.cycle_data`,
     :meth:`~mpcwalk.com.qp.condensed.CondensedQp.build`), so the softened problem is the one the
-    controller would have solved.
+    controller would have solved. The default norm is ``"linf"`` (the largest excursion of the
+    ZMP out of its polygons penalised), fast enough for the loop's every MPC period.
     """
     data = mpc.cycle_data(state, reference)
-    solution = solve_soft(mpc.condensed.build(data), penalty)
+    solution = solve_soft(mpc.condensed.build(data), penalty, norm)
     return mpc.condensed.jerks(solution.x, data), solution
