@@ -24,15 +24,16 @@ stay linear). ``theta_i`` is the predicted heading, ``R`` the rotation by it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...geometry import rotation_2d
 from ..qp.condensed import QpProblem
 from ..qp.problem import Prediction
 from ..qp.sampling import KeySampler
 from .horizon import HorizonPlan, Phase
+from .kernels import assemble_cycle
 from .params import KinematicRegion, VelocityQpParameters
 
 
@@ -138,8 +139,8 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
     zmp_normals = all_normals[rows]
     shrink = np.repeat(coefficients, per_sample) * limit * np.abs(zmp_normals).sum(axis=1)
     zmp_offsets = np.concatenate([p.offsets for p in polygons])[rows] - shrink - qp.zmp_margin
-    zmp_weights = np.concatenate([np.broadcast_to(p.weights, (len(p.offsets), plan.slot_count))
-                                  for p in polygons])[rows]
+    zmp_weights = np.repeat(np.array([p.weights for p in polygons]).reshape(len(polygons), -1),
+                            sizes, axis=0)[rows]
     zmp_steps = np.repeat(np.asarray(steps, dtype=int), per_sample)
     centre_constant, centre_weights = plan.cycle_centres(sample, m, n)[2:]
     kinematic = [[], [], [], []]
@@ -148,7 +149,8 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
             continue
         previous = plan.feet[index - 1]
         local_normals, local_offsets = region.halfplanes(foot.side)
-        world = local_normals @ rotation_2d(foot.yaw).T  # displacement in the new foot's frame
+        cos, sin = math.cos(foot.yaw), math.sin(foot.yaw)  # displacement in the new foot's frame
+        world = local_normals @ np.array([[cos, sin], [-sin, cos]])
         if previous.slot is None:
             local_offsets = local_offsets + world @ previous.position
         kinematic[0].append(world)
@@ -243,9 +245,31 @@ class VelocityQp:
         self.position_state = pred.state_from_state[rows, 0, :]
         self.stop_hessian = (self.stop_weight * self.velocity_input.T @ self.velocity_input
                              + self.stop_centering * self.zmp_input.T @ self.zmp_input + gamma * np.eye(n))
+        # The compiled assembly's inputs (mpcwalk.com.velocity.kernels): stacked windows, the
+        # capture point's prediction, contiguous copies.
+        means = [item for item in zip(*self.means)] or [()] * 6
+        self.mean_stack = (np.array(means[4], dtype=float).reshape(-1, n, n),
+                           np.array(means[5], dtype=float).reshape(-1, n, 3),
+                           np.array(means[2], dtype=float), np.array(means[3], dtype=bool).reshape(-1, n),
+                           np.array(means[0], dtype=float), np.array(means[1], dtype=float))
+        omega = np.sqrt(pred.model.gravity / pred.model.com_height)
+        self.capture_input = self.position_input[-1] + self.velocity_input[-1] / omega
+        self.capture_state = self.position_state[-1] + self.velocity_state[-1] / omega
+        self.no_rest = np.zeros(max(n, 2))
+        self.compiled = True  # False: build_numpy, the reference
 
     def build(self, cycle: VelocityCycle) -> QpProblem:
-        """``min 1/2 z^T H z + g^T z`` s.t. ``l <= C z <= u`` for ``z = (u_x, u_y, f_x, f_y)``."""
+        """``min 1/2 z^T H z + g^T z`` s.t. ``l <= C z <= u`` for ``z = (u_x, u_y, f_x, f_y)``.
+
+        Assembled by the compiled :func:`~mpcwalk.com.velocity.kernels.assemble_cycle`, or by
+        :meth:`build_numpy` when :attr:`compiled` is False.
+        """
+        if self.compiled:
+            return assemble_cycle(self, cycle)
+        return self.build_numpy(cycle)
+
+    def build_numpy(self, cycle: VelocityCycle) -> QpProblem:
+        """:meth:`build` in numpy (the reference of the compiled assembly)."""
         n, f = self.pred.period_count, cycle.footstep_count
         beta, alpha = self.qp.zmp_centering_weight, self.qp.velocity_weight
         size, two = 2 * n + 2 * f, 2 * n

@@ -32,6 +32,7 @@ from ..qp.condensed import QpProblem
 from ..qp.daqp_backend import daqp_status
 from ..qp.problem import Prediction
 from ..qp.solution import check_solution
+from .kernels import check_compiled
 from .params import VelocityQpParameters
 from .problem import VelocityCycle
 from .whitening import WhitenedQp, whiten
@@ -68,7 +69,7 @@ class VelocitySolution:
 
 
 def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None = None,
-               whitened: WhitenedQp | None = None) -> VelocitySolution:
+               whitened: WhitenedQp | None = None, compiled: bool = True) -> VelocitySolution:
     """Solve the whitened QP with DAQP's stateless ``daqp.solve`` and check the result.
 
     Args:
@@ -76,6 +77,7 @@ def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None =
         qp: Settings (``residual_tolerance``).
         cycle: Cycle index, for errors.
         whitened: ``whiten(problem)`` if already computed.
+        compiled: Check with :func:`~mpcwalk.com.velocity.kernels.check_compiled` (else numpy).
     """
     import daqp
 
@@ -89,11 +91,16 @@ def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None =
     if exitflag != 1:  # no multipliers to check (DAQP leaves them undefined)
         raise NoSolutionFound(status, cycle, problem, f"daqp exit flag {exitflag}")
     w, z = np.asarray(w, dtype=float), np.asarray(info["lam"], dtype=float)
-    ok, primal, dual, reason = check_solution(white, w, np.zeros(0), z, qp.residual_tolerance)
+    check = check_compiled if compiled else _check_numpy
+    ok, primal, dual, reason = check(white, w, z, qp.residual_tolerance)
     if not ok:
         raise NoSolutionFound(status, cycle, problem, reason)
     return VelocitySolution(whitened.physical(w), status, "daqp", 0.0, time.perf_counter() - start,
                             int(info["iterations"]), int(np.count_nonzero(z)), len(z), primal, dual)
+
+
+def _check_numpy(white: QpProblem, w: np.ndarray, z: np.ndarray, tolerance: float):
+    return check_solution(white, w, np.zeros(0), z, tolerance)
 
 
 def solve_proxsuite(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None = None

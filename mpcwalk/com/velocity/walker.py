@@ -270,8 +270,10 @@ class VelocityWalker:
             return solve_casadi(cycle, self.pred, self.qp, self.windows, index=index)
         problem = self.builder.build(cycle)
         build = time.perf_counter() - start
-        solve = solve_daqp if solver == "daqp" else solve_proxsuite
-        return replace(solve(problem, self.qp, index), build_time=build)
+        if solver == "daqp":
+            return replace(solve_daqp(problem, self.qp, index, compiled=self.builder.compiled),
+                           build_time=build)
+        return replace(solve_proxsuite(problem, self.qp, index), build_time=build)
 
     # ----------------------------------------------------------------------------- cycles
     def advance(self, cycles: int = 1) -> None:

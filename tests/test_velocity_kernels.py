@@ -1,0 +1,95 @@
+"""The compiled velocity cycle against its numpy reference (mpcwalk.com.velocity.kernels).
+
+The numpy path (``walker.builder.compiled = False``: :meth:`VelocityQp.build_numpy` and
+:func:`~mpcwalk.com.qp.solution.check_solution`) is the reference: the compiled assembly must
+give the same QP data on every cycle, and whole walks (forward, lateral, turning, each ending
+with a stop) the same jerks and footsteps.
+"""
+
+import numpy as np
+import pytest
+
+from mpcwalk.com.qp.solution import check_solution
+from mpcwalk.com.velocity import VelocityWalker
+from mpcwalk.com.velocity.kernels import check_compiled
+from mpcwalk.com.velocity.whitening import whiten
+
+COMMANDS = {"forward": (0.25, 0.0, 0.0), "lateral": (0.0, 0.1, 0.0), "turning": (0.2, 0.0, 0.2),
+            "mixed": (0.1, -0.08, 0.25)}
+
+
+def walk(command, compiled, walk_s=4.0, stop_s=2.5, on_cycle=None):
+    """A walk at ``command`` then a stop; ``on_cycle(walker)`` before every cycle."""
+    walker = VelocityWalker()
+    walker.builder.compiled = compiled
+    walker.set_velocity(*command)
+    period = walker.params.sampling_period
+    stop, end = round(walk_s / period), round((walk_s + stop_s) / period)
+    while walker.sample < end:
+        if walker.sample >= stop and not walker.command.is_zero:
+            walker.set_velocity(0.0, 0.0, 0.0)
+        if on_cycle is not None:
+            on_cycle(walker)
+        walker.advance()
+    return walker
+
+
+def relative_gap(a, b):
+    """Largest difference relative to the larger magnitude (infinite entries must match)."""
+    assert a.shape == b.shape
+    finite = np.isfinite(a)
+    assert np.array_equal(finite, np.isfinite(b)) and np.array_equal(a[~finite], b[~finite])
+    if not finite.any():
+        return 0.0
+    return float(np.abs(a[finite] - b[finite]).max() / max(1.0, np.abs(a[finite]).max()))
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_compiled_assembly_and_check_equal_numpy_every_cycle(name):
+    """H, g, C, l, u and the residual check of every cycle (walking, stopping, both samplings)."""
+    gaps, checked, stopping = [], 0, 0
+
+    def compare(walker):
+        nonlocal checked, stopping
+        for fine in (False, True):
+            _, cycle = walker.describe(fine)
+            reference = walker.builder.build_numpy(cycle)
+            walker.builder.compiled = True
+            compiled = walker.builder.build(cycle)
+            walker.builder.compiled = False
+            for a, b in ((reference.H, compiled.H), (reference.g, compiled.g), (reference.C, compiled.C),
+                         (reference.l, compiled.l), (reference.u, compiled.u)):
+                gaps.append(relative_gap(a, b))
+            white = whiten(reference).problem
+            rng = np.random.default_rng(checked)
+            x = 0.1 * rng.normal(size=len(white.g))
+            z = np.maximum(rng.normal(size=len(white.u)), 0.0)
+            ok, primal, dual, _ = check_solution(white, x, np.zeros(0), z, 1e-6)
+            ok_c, primal_c, dual_c, _ = check_compiled(white, x, z, 1e-6)
+            assert ok == ok_c
+            assert abs(primal - primal_c) <= 1e-12 * max(1.0, primal)
+            assert abs(dual - dual_c) <= 1e-12 * max(1.0, dual)
+            checked += 1
+            stopping += cycle.stopping
+
+    walk(COMMANDS[name], compiled=False, on_cycle=compare)
+    assert checked > 100 and stopping > 10
+    assert max(gaps) < 1e-12
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_compiled_walk_equals_numpy_walk(name):
+    """The same jerks (1e-9 relative), footsteps (1e-9 m) and stop, compiled or in numpy."""
+    reference = walk(COMMANDS[name], compiled=False)
+    compiled = walk(COMMANDS[name], compiled=True)
+    assert reference.final is not None and compiled.final == reference.final
+    assert len(reference.supports) == len(compiled.supports)
+    for a, b in zip(reference.supports, compiled.supports):
+        assert a.side is b.side and abs(a.yaw - b.yaw) < 1e-12
+        assert np.abs(a.position - b.position).max() < 1e-9
+    jerks_a, jerks_b = np.concatenate(reference._jerks), np.concatenate(compiled._jerks)
+    # Relative to the largest jerk (up to 40 m/s^3 in a stop): the condition number of the
+    # Hessian (1e6) turns rounding-order differences of 1e-16 in the data into 1e-10 here.
+    assert np.abs(jerks_a - jerks_b).max() < 1e-9 * max(1.0, np.abs(jerks_a).max())
+    assert [c["stop_deferred"] for c in reference._cycles] == [c["stop_deferred"] for c in compiled._cycles]
+    assert [c["fine_sampling"] for c in reference._cycles] == [c["fine_sampling"] for c in compiled._cycles]
