@@ -12,6 +12,8 @@ import pytest
 from mpcwalk.com.qp.solution import check_solution
 from mpcwalk.com.velocity import VelocityWalker
 from mpcwalk.com.velocity.kernels import check_compiled
+from mpcwalk.com.velocity.reference import instant_reference, window_terms
+from mpcwalk.com.velocity.reference_kernels import window_terms_compiled
 from mpcwalk.com.velocity.whitening import whiten
 
 COMMANDS = {"forward": (0.25, 0.0, 0.0), "lateral": (0.0, 0.1, 0.0), "turning": (0.2, 0.0, 0.2),
@@ -46,11 +48,22 @@ def relative_gap(a, b):
 
 @pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_compiled_assembly_and_check_equal_numpy_every_cycle(name):
-    """H, g, C, l, u and the residual check of every cycle (walking, stopping, both samplings)."""
+    """References, H, g, C, l, u and the residual check of every cycle (walking, stopping, both samplings)."""
     gaps, checked, stopping = [], 0, 0
 
     def compare(walker):
         nonlocal checked, stopping
+        plan = walker.horizon()
+        walking, heading = walker._walking(plan), walker._heading_reference()
+        args = (walker.windows, walker.sample, walker.m, walker.n, walker.com_state[0], heading,
+                walker.command, walker.history, walking)
+        compiled_terms = window_terms_compiled(*args)
+        current = instant_reference(np.arange(walker.sample, walker.sample + walker.m),
+                                    walker.sample, heading, walker.command, walker.history, walking)
+        for a, b in zip((*window_terms(*args), current), compiled_terms):
+            nan = np.isnan(a)
+            assert np.array_equal(nan, np.isnan(b))
+            gaps.append(relative_gap(np.where(nan, 0.0, a), np.where(nan, 0.0, b)))
         for fine in (False, True):
             _, cycle = walker.describe(fine)
             reference = walker.builder.build_numpy(cycle)

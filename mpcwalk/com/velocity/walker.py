@@ -40,24 +40,22 @@ import numpy as np
 
 from ...errors import CommandError, ParameterError
 from ...params import WalkingParameters, samples_in
-from ...steps.footsteps import Footstep, FootstepPlan, standing_feet
-from ...steps.reference import ZmpReference, zmp_reference
-from ...trajectory import WalkTrajectory
-from ..online import truncate_reference
+from ...steps.footsteps import Footstep, standing_feet
 from ..qp.params import QpParameters
 from ..qp.problem import prediction
 from ..qp.sampling import KeySampler
 from .command import allowed_command
-from .diagnostics import cycle_diagnostics
 from .fallback import FINE_POINTS, side_by_side, solve_cycle
 from .horizon import FootRef, HorizonPlan, Timing
 from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
 from .problem import VelocityCycle, VelocityQp, describe_cycle
 from .reference import HeadingReference, WalkHistory, instant_reference, window_terms
+from .reference_kernels import window_terms_compiled
+from .results import WalkResults
 from .solvers import VelocitySolution, solve_casadi, solve_daqp, solve_proxsuite
 
 
-class VelocityWalker:
+class VelocityWalker(WalkResults):
     """Walks after a velocity command; the QP places the footsteps.
 
     Args:
@@ -246,12 +244,17 @@ class VelocityWalker:
         plan = self.horizon()
         walking = self._walking(plan)
         heading = self._heading_reference()
-        mean, positions, headings, reference = window_terms(
-            self.windows, self.sample, self.m, self.n, self.com_state[0], heading, self.command,
-            self.history, walking)
-        self._current_reference = instant_reference(np.arange(self.sample, self.sample + self.m),
-                                                    self.sample, heading, self.command,
-                                                    self.history, walking)
+        if self.builder.compiled:
+            mean, positions, headings, reference, self._current_reference = window_terms_compiled(
+                self.windows, self.sample, self.m, self.n, self.com_state[0], heading,
+                self.command, self.history, walking)
+        else:
+            mean, positions, headings, reference = window_terms(
+                self.windows, self.sample, self.m, self.n, self.com_state[0], heading,
+                self.command, self.history, walking)
+            self._current_reference = instant_reference(
+                np.arange(self.sample, self.sample + self.m), self.sample, heading, self.command,
+                self.history, walking)
         sampler = self.fine_sampler if fine else self.sampler
         cycle = describe_cycle(plan, self.sample, self.com_state, reference, sampler,
                                self.region, self.qp, mean, positions, stopping=not walking,
@@ -333,64 +336,3 @@ class VelocityWalker:
         target = int(math.ceil(time_s / self.params.sampling_period - 1e-9))
         while self.sample < target:
             self.advance()
-
-    # ----------------------------------------------------------------------------- results
-    @property
-    def plan(self) -> FootstepPlan:
-        """The footsteps chosen so far (the standing left foot alone before the walk starts)."""
-        left, right = self.standing
-        return FootstepPlan(left, right, tuple(self.supports) or (left,))
-
-    def reference_parameters(self) -> WalkingParameters:
-        """The walking parameters whose schedule of :attr:`plan` is the walk's (see :meth:`reference`).
-
-        The initial phase ends at the first ZMP shift; the final phase lasts until the last
-        sample walked (when the walk has stopped), so that ``zmp_reference(plan, params)`` of a
-        stopped walk has exactly the samples walked.
-
-        Raises:
-            CommandError: Before the first cycle.
-        """
-        count, period = self.sample, self.params.sampling_period
-        if count == 0:
-            raise CommandError("trajectory", "no cycle has run yet: call advance() first")
-        step = self.double + self.single
-        initial = max(count * period, self.params.preview_time) if self.start is None else (
-            self.start * period)
-        final = period
-        if self.final is not None:
-            final = max(1, count - (self.start + self.final * step + self.double)) * period
-        return replace(self.params, initial_phase_time=initial, final_phase_time=final)
-
-    def reference(self) -> ZmpReference:
-        """The reference of the samples walked: phases, feet and polygons of the chosen plan.
-
-        Built by :func:`~mpcwalk.steps.reference.zmp_reference` from :attr:`plan` and
-        :meth:`reference_parameters`; its ZMP is the centring reference the QP tracked.
-
-        Raises:
-            CommandError: Before the first cycle.
-        """
-        params = self.reference_parameters()
-        reference = truncate_reference(zmp_reference(self.plan, params), self.sample)
-        return replace(reference, zmp=np.array(self._centres[: self.sample]))
-
-    def landed_at(self) -> int | None:
-        """Sample at which the last step lands (the end of its single support), once it has begun."""
-        if self.final is None:
-            return None
-        return self.start + (self.final - 1) * (self.double + self.single) + self.double + self.single
-
-    def trajectory(self) -> WalkTrajectory:
-        """The samples walked so far as a :class:`~mpcwalk.trajectory.WalkTrajectory`.
-
-        ``diagnostics`` holds per cycle ``cycle_times``, ``build_times``, ``solve_times`` [s],
-        ``statuses``, ``iterations``, ``active_rows``, ``rows``, ``footstep_variables`` and
-        ``commands``, and the settings.
-        """
-        reference = self.reference()
-        diagnostics = cycle_diagnostics(self._cycles, self.qp, self.m)
-        diagnostics["plan"] = self.plan
-        return WalkTrajectory.from_states(reference, np.concatenate(self._states),
-                                          np.concatenate(self._jerks), self.name, diagnostics)
-
