@@ -6,6 +6,8 @@ give the same QP data on every cycle, and whole walks (forward, lateral, turning
 with a stop) the same jerks and footsteps.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -48,7 +50,7 @@ def relative_gap(a, b):
 
 @pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_compiled_assembly_and_check_equal_numpy_every_cycle(name):
-    """References, H, g, C, l, u and the residual check of every cycle (walking, stopping, both samplings)."""
+    """Cycle data (references, ZMP rows, centres), H, g, C, l, u and the check, every cycle."""
     gaps, checked, stopping = [], 0, 0
 
     def compare(walker):
@@ -68,8 +70,15 @@ def test_compiled_assembly_and_check_equal_numpy_every_cycle(name):
             _, cycle = walker.describe(fine)
             reference = walker.builder.build_numpy(cycle)
             walker.builder.compiled = True
-            compiled = walker.builder.build(cycle)
+            _, compiled_cycle = walker.describe(fine)
+            compiled = walker.builder.build(compiled_cycle)
             walker.builder.compiled = False
+            for field in dataclasses.fields(cycle):
+                a, b = getattr(cycle, field.name), getattr(compiled_cycle, field.name)
+                if isinstance(a, np.ndarray):
+                    gaps.append(relative_gap(np.nan_to_num(a, nan=7.0), np.nan_to_num(b, nan=7.0)))
+                else:
+                    assert a == b, field.name
             for a, b in ((reference.H, compiled.H), (reference.g, compiled.g), (reference.C, compiled.C),
                          (reference.l, compiled.l), (reference.u, compiled.u)):
                 gaps.append(relative_gap(a, b))

@@ -279,8 +279,11 @@ class HorizonPlan:
         values = start + quintic(progress)[:, None] * (ends[1][inverse] - start)
         return values[:, :2], values[:, 2:]
 
-    def cycle_centres(self, sample: int, m: int, n: int) -> tuple[np.ndarray, ...]:
+    def cycle_centres(self, sample: int, m: int, n: int, evaluate=None) -> tuple[np.ndarray, ...]:
         """:meth:`centres` of a cycle, computed once per plan.
+
+        ``evaluate(samples)``: what computes them (:meth:`centres` if None; the compiled
+        :func:`~mpcwalk.com.velocity.horizon_kernels.plan_centres`).
 
         Returns:
             ``(constants, weights)`` of the ``m`` samples of its first period, then of its
@@ -288,7 +291,7 @@ class HorizonPlan:
         """
         if self._cycle_centres is None or self._cycle_centres[0] != (sample, m, n):
             samples = np.concatenate([sample + np.arange(m), sample + m * np.arange(1, n + 1)])
-            constant, weights = self.centres(samples)
+            constant, weights = (evaluate or self.centres)(samples)
             self._cycle_centres = ((sample, m, n), constant[:m], weights[:m], constant[m:], weights[m:])
         return self._cycle_centres[1:]
 
@@ -306,10 +309,37 @@ class HorizonPlan:
         polygons = [self._polygon(KINDS[kinds[i]], int(indices[i]), float(progress[i])) for i in first]
         return polygons, inverse
 
+    def zmp_rows(self, sample: int, steps: np.ndarray, coefficients: np.ndarray, limit: float,
+                 margin: float) -> tuple[np.ndarray, ...]:
+        """``(steps, normals, offsets, weights)`` of the ZMP rows at the key ``steps``, shrunk.
+
+        The shrink is ``coefficients * limit * (|n_x| + |n_y|) + margin``; the numpy reference
+        of :func:`~mpcwalk.com.velocity.horizon_kernels.plan_zmp_rows`.
+        """
+        # Every key sample's polygon, gathered from the distinct ones by row index.
+        polygons, which = self.polygons(sample + np.asarray(steps))
+        sizes = np.array([len(p.offsets) for p in polygons])
+        firsts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        per_sample = sizes[which]
+        rows = (np.repeat(firsts[which] - np.cumsum(per_sample) + per_sample, per_sample)
+                + np.arange(per_sample.sum()))
+        all_normals = np.concatenate([p.normals for p in polygons])
+        zmp_normals = all_normals[rows]
+        shrink = np.repeat(coefficients, per_sample) * limit * np.abs(zmp_normals).sum(axis=1)
+        zmp_offsets = np.concatenate([p.offsets for p in polygons])[rows] - shrink - margin
+        zmp_weights = np.repeat(np.array([p.weights for p in polygons]).reshape(len(polygons), -1),
+                                sizes, axis=0)[rows]
+        zmp_steps = np.repeat(np.asarray(steps, dtype=int), per_sample)
+        return zmp_steps, zmp_normals, zmp_offsets, zmp_weights
+
     def polygon(self, sample: int) -> SupportRows:
         """Support polygon rows at ``sample`` (not shrunk)."""
         polygons, _ = self.polygons(np.array([sample]))
         return polygons[0]
+
+    def phase_polygon(self, kind: Phase, index: int, progress: float) -> SupportRows:
+        """Support polygon rows of a phase (``progress``: of a blend), from the cache."""
+        return self._polygon(kind, index, progress)
 
     def _polygon(self, kind: Phase, index: int, progress: float) -> SupportRows:
         if kind is Phase.INITIAL or (kind is Phase.DOUBLE and index == 0):

@@ -32,7 +32,8 @@ import numpy as np
 from ..qp.condensed import QpProblem
 from ..qp.problem import Prediction
 from ..qp.sampling import KeySampler
-from .horizon import HorizonPlan, Phase
+from .horizon import KINDS, HorizonPlan, Phase
+from .horizon_kernels import plan_centres, plan_zmp_rows
 from .kernels import assemble_cycle
 from .params import KinematicRegion, VelocityQpParameters
 
@@ -106,8 +107,8 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
                    velocity_reference: np.ndarray, sampler: KeySampler, region: KinematicRegion,
                    qp: VelocityQpParameters, mean_velocity_reference: np.ndarray | None = None,
                    window_start_positions: np.ndarray | None = None,
-                   stopping: bool = False, window_headings: np.ndarray | None = None
-                   ) -> VelocityCycle:
+                   stopping: bool = False, window_headings: np.ndarray | None = None,
+                   compiled: bool = False) -> VelocityCycle:
     """The data of the cycle at ``sample``.
 
     Args:
@@ -122,27 +123,23 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         window_start_positions: ``(W, N, 2)`` known window-start positions [m] (none if None).
         stopping: Whether the robot stands or stops (see :class:`VelocityCycle`).
         window_headings: ``(W, N)`` headings of the windows [rad] (zeros if None).
+        compiled: ZMP rows and centres by :mod:`~mpcwalk.com.velocity.horizon_kernels` (else
+            from the plan's polygons, the numpy reference).
     """
     m, n = sampler.m, sampler.n
     fine = m * n
     starts = plan.timing.phase_starts(sample, sample + fine)
     steps, coefficients = sampler.steps_and_coefficients(sample, starts)
     limit = max(qp.max_com_acceleration, float(np.abs(com_state[2]).max()))
-    # Every key sample's polygon, gathered from the distinct ones by row index.
-    polygons, which = plan.polygons(sample + np.asarray(steps))
-    sizes = np.array([len(p.offsets) for p in polygons])
-    firsts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    per_sample = sizes[which]
-    rows = (np.repeat(firsts[which] - np.cumsum(per_sample) + per_sample, per_sample)
-            + np.arange(per_sample.sum()))
-    all_normals = np.concatenate([p.normals for p in polygons])
-    zmp_normals = all_normals[rows]
-    shrink = np.repeat(coefficients, per_sample) * limit * np.abs(zmp_normals).sum(axis=1)
-    zmp_offsets = np.concatenate([p.offsets for p in polygons])[rows] - shrink - qp.zmp_margin
-    zmp_weights = np.repeat(np.array([p.weights for p in polygons]).reshape(len(polygons), -1),
-                            sizes, axis=0)[rows]
-    zmp_steps = np.repeat(np.asarray(steps, dtype=int), per_sample)
-    centre_constant, centre_weights = plan.cycle_centres(sample, m, n)[2:]
+    if compiled:
+        zmp_steps, zmp_normals, zmp_offsets, zmp_weights = plan_zmp_rows(
+            plan, sample, steps, coefficients, limit, qp.zmp_margin)
+        centre_constant, centre_weights = plan.cycle_centres(
+            sample, m, n, evaluate=lambda samples: plan_centres(plan, samples))[2:]
+    else:
+        zmp_steps, zmp_normals, zmp_offsets, zmp_weights = plan.zmp_rows(
+            sample, steps, coefficients, limit, qp.zmp_margin)
+        centre_constant, centre_weights = plan.cycle_centres(sample, m, n)[2:]
     kinematic = [[], [], [], []]
     for index, foot in enumerate(plan.feet):
         if foot.slot is None:
@@ -196,9 +193,8 @@ def rest_samples(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np
         return np.ones(len(samples)), 0.5 * (left.position + right.position)
     if timing.final is None:
         return weights, np.zeros(2)
-    for row, sample in enumerate(samples):
-        if timing.phase(int(sample))[0] in (Phase.FINAL_DOUBLE, Phase.FINAL):
-            weights[row] = 1.0
+    kinds = timing.phases(np.asarray(samples))[0]
+    weights[(kinds == KINDS.index(Phase.FINAL_DOUBLE)) | (kinds == KINDS.index(Phase.FINAL))] = 1.0
     last, previous = plan.feet[timing.final], plan.feet[timing.final - 1]
     return weights, 0.5 * (last.position + previous.position)
 

@@ -258,7 +258,7 @@ class VelocityWalker(WalkResults):
         sampler = self.fine_sampler if fine else self.sampler
         cycle = describe_cycle(plan, self.sample, self.com_state, reference, sampler,
                                self.region, self.qp, mean, positions, stopping=not walking,
-                               window_headings=headings)
+                               window_headings=headings, compiled=self.builder.compiled)
         return plan, cycle
 
     def _walking(self, plan: HorizonPlan) -> bool:
