@@ -52,7 +52,7 @@ class TrackingLag:
 
         Args:
             command: ``(2,)`` commanded CoM [m].
-            command_velocity: ``(2,)`` its velocity [m/s] (the expectation when :math:`\tau = 0`).
+            command_velocity: ``(2,)`` its velocity [m/s] (the expectation when :math:`\\tau = 0`).
         """
         command = np.asarray(command, dtype=float)
         self.position = command + (self.position - command) * self.decay
