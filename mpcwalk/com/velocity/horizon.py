@@ -31,10 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...geometry import convex_hull, halfplanes, rotation_2d
+from ...geometry import rotation_2d
 from ...params import WalkingParameters
 from ...steps.footsteps import Footstep, Side
 from ...steps.reference import quintic
+from .hull import sole_pair_hull
 
 
 class Phase(enum.Enum):
@@ -354,8 +355,12 @@ class HorizonPlan:
                 feet, shape = (before, after), "hull"
             else:
                 feet, shape = (before, after), "blend"
-        key = (shape, progress if shape == "blend" else 0.0, self.slot_count, *[_key(f) for f in feet])
+        # A hull does not depend on the number of footstep variables (its weights are zeros).
+        key = (shape, progress if shape == "blend" else 0.0,
+               -1 if shape == "hull" else self.slot_count, *[_key(f) for f in feet])
         rows = self._cache.get(key)
+        if rows is not None and len(rows.weights) != self.slot_count:
+            rows = SupportRows(rows.normals, rows.offsets, np.zeros(self.slot_count))
         if rows is None:
             if shape == "hull":
                 rows = self._hull(*feet)
@@ -367,10 +372,9 @@ class HorizonPlan:
         return rows
 
     def _hull(self, first: FootRef, second: FootRef) -> SupportRows:
-        corners = [Footstep(*foot.position, foot.yaw, foot.side).sole(self.params.foot_length,
-                                                                      self.params.foot_width)
-                   for foot in (first, second)]
-        normals, offsets = halfplanes(convex_hull(np.vstack(corners)))
+        normals, offsets = sole_pair_hull(
+            (*first.position, first.yaw), (*second.position, second.yaw), self.params.foot_length,
+            self.params.foot_width)
         return SupportRows(normals, offsets, np.zeros(self.slot_count))
 
     def _sole(self, foot: FootRef) -> SupportRows:

@@ -61,14 +61,14 @@ def _pair(index, count):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def zmp_rows(sample, steps, coefficients, limit, margin, double, single, start, final,  # pragma: no cover
-             yaws, positions, slots, half_length, half_width,
+             base, count, yaws, positions, slots, half_length, half_width,
              hull_normals, hull_offsets, hull_first, hull_size, standing_hull, final_hull,
              double_hulls, out_steps, out_normals, out_offsets, out_weights):
     """Write the ZMP rows of the key ``steps``; returns their number.
 
-    ``double_hulls[i]``: hull of ``DS_i`` when both its feet are known (-1 otherwise).
+    The feet arrays hold feet ``base .. count - 1``; ``double_hulls[i - base]``: hull of ``DS_i``
+    when both its feet are known (-1 otherwise).
     """
-    count = yaws.shape[0]
     f = out_weights.shape[1]
     row = 0
     normals = np.empty((_BLEND_ROWS, 2))
@@ -82,8 +82,8 @@ def zmp_rows(sample, steps, coefficients, limit, margin, double, single, start, 
             hull = standing_hull
         elif kind >= 3:
             hull = final_hull
-        elif kind == 1 and index < count and double_hulls[index] >= 0:
-            hull = double_hulls[index]
+        elif kind == 1 and index < count and double_hulls[index - base] >= 0:
+            hull = double_hulls[index - base]
         if hull >= 0:
             for e in range(hull_size[hull]):
                 nx, ny = hull_normals[hull_first[hull] + e, 0], hull_normals[hull_first[hull] + e, 1]
@@ -98,7 +98,7 @@ def zmp_rows(sample, steps, coefficients, limit, margin, double, single, start, 
             else:
                 feet = (before, after)
                 s = progress
-            a, b = feet
+            a, b = feet[0] - base, feet[1] - base
             cos_a, sin_a = math.cos(yaws[a]), math.sin(yaws[a])
             cos_b, sin_b = math.cos(yaws[b]), math.sin(yaws[b])
             edges = 4
@@ -149,10 +149,9 @@ def zmp_rows(sample, steps, coefficients, limit, margin, double, single, start, 
 
 
 @njit(cache=True, nogil=True)
-def centres(samples, double, single, start, final, positions, slots, standing_centre,  # pragma: no cover
-            out_constant, out_weights):
-    """The centring references of :meth:`HorizonPlan.centres` at ``samples``."""
-    count = slots.shape[0]
+def centres(samples, double, single, start, final, base, count, positions, slots,  # pragma: no cover
+            standing_centre, out_constant, out_weights):
+    """The centring references of :meth:`HorizonPlan.centres` at ``samples`` (feet ``base ..``)."""
     f = out_weights.shape[1]
     ends = np.zeros((2, 2 + f))
     for r in range(samples.shape[0]):
@@ -171,10 +170,10 @@ def centres(samples, double, single, start, final, positions, slots, standing_ce
                         continue
                 else:
                     foot = after
-                if slots[foot] < 0:
-                    ends[end, 0], ends[end, 1] = positions[foot, 0], positions[foot, 1]
+                if slots[foot - base] < 0:
+                    ends[end, 0], ends[end, 1] = positions[foot - base, 0], positions[foot - base, 1]
                 else:
-                    ends[end, 2 + slots[foot]] = 1.0
+                    ends[end, 2 + slots[foot - base]] = 1.0
         else:
             for end in range(2):
                 if end == 0 and kind == 3:
@@ -184,11 +183,11 @@ def centres(samples, double, single, start, final, positions, slots, standing_ce
                 for foot, weight in terms:
                     if weight == 0.0:
                         continue
-                    if slots[foot] < 0:
-                        ends[end, 0] += weight * positions[foot, 0]
-                        ends[end, 1] += weight * positions[foot, 1]
+                    if slots[foot - base] < 0:
+                        ends[end, 0] += weight * positions[foot - base, 0]
+                        ends[end, 1] += weight * positions[foot - base, 1]
                     else:
-                        ends[end, 2 + slots[foot]] += weight
+                        ends[end, 2 + slots[foot - base]] += weight
         sigma = progress ** 3 * (10.0 - 15.0 * progress + 6.0 * progress * progress)
         out_constant[r, 0] = ends[0, 0] + sigma * (ends[1, 0] - ends[0, 0])
         out_constant[r, 1] = ends[0, 1] + sigma * (ends[1, 1] - ends[0, 1])
@@ -196,17 +195,26 @@ def centres(samples, double, single, start, final, positions, slots, standing_ce
             out_weights[r, q] = ends[0, 2 + q] + sigma * (ends[1, 2 + q] - ends[0, 2 + q])
 
 
-def plan_arrays(plan: HorizonPlan) -> dict:
-    """The plan's feet as arrays and its hull rows (from the plan's polygon cache), once per plan."""
+def plan_arrays(plan: HorizonPlan, sample: int) -> dict:
+    """The feet of the plan's horizon from ``sample`` on as arrays, and its hull rows.
+
+    Only the feet from the one before the support at ``sample`` (``base``) are taken, so that the
+    cost does not grow with the walk; the hulls come from the plan's polygon cache. Computed once
+    per plan.
+    """
     cached = plan.__dict__.get("_arrays")
-    if cached is not None:
+    if cached is not None and cached["sample"] == sample:
         return cached
     feet, timing = plan.feet, plan.timing
     count = len(feet)
-    yaws = np.array([foot.yaw for foot in feet], dtype=float)
-    positions = np.full((count, 2), np.nan)
-    slots = np.full(count, -1, dtype=np.int64)
-    for index, foot in enumerate(feet):
+    base = min(max(0, timing.phase(sample)[1] - 1), count - 1)
+    if timing.final is not None:
+        base = min(base, timing.final - 1)
+    local = feet[base:]
+    yaws = np.array([foot.yaw for foot in local], dtype=float)
+    positions = np.full((len(local), 2), np.nan)
+    slots = np.full(len(local), -1, dtype=np.int64)
+    for index, foot in enumerate(local):
         if foot.slot is None:
             positions[index] = foot.position
         else:
@@ -216,17 +224,18 @@ def plan_arrays(plan: HorizonPlan) -> dict:
     if timing.final is not None:
         final_hull = len(hulls)
         hulls.append(plan.phase_polygon(Phase.FINAL, timing.final, 1.0))
-    double_hulls = np.full(count, -1, dtype=np.int64)
-    for index in range(1, count):
+    double_hulls = np.full(len(local), -1, dtype=np.int64)
+    for index in range(max(1, base), count):
         if feet[index - 1].slot is None and feet[index].slot is None:
-            double_hulls[index] = len(hulls)
+            double_hulls[index - base] = len(hulls)
             hulls.append(plan.phase_polygon(Phase.DOUBLE, index, 0.5))
     sizes = np.array([len(h.offsets) for h in hulls], dtype=np.int64)
     left, right = plan.standing
     params = plan.params
     arrays = {
+        "sample": sample,
         "timing": (timing.double, timing.single, -1 if timing.start is None else timing.start,
-                   -1 if timing.final is None else timing.final),
+                   -1 if timing.final is None else timing.final, base, count),
         "yaws": yaws, "positions": positions, "slots": slots,
         "half": (params.foot_length / 2, params.foot_width / 2),
         "hull_normals": np.concatenate([h.normals for h in hulls]),
@@ -243,7 +252,7 @@ def plan_arrays(plan: HorizonPlan) -> dict:
 def plan_zmp_rows(plan: HorizonPlan, sample: int, steps: np.ndarray, coefficients: np.ndarray,
                   limit: float, margin: float) -> tuple[np.ndarray, ...]:
     """``(steps, normals, offsets, weights)`` of the ZMP rows at the key ``steps`` (shrunk)."""
-    arrays = plan_arrays(plan)
+    arrays = plan_arrays(plan, sample)
     total = len(steps) * arrays["max_rows"]
     out_steps, out_normals = np.empty(total, dtype=np.int64), np.empty((total, 2))
     out_offsets, out_weights = np.empty(total), np.zeros((total, plan.slot_count))
@@ -257,9 +266,9 @@ def plan_zmp_rows(plan: HorizonPlan, sample: int, steps: np.ndarray, coefficient
     return out_steps[:rows], out_normals[:rows], out_offsets[:rows], out_weights[:rows]
 
 
-def plan_centres(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`HorizonPlan.centres` by :func:`centres`."""
-    arrays = plan_arrays(plan)
+def plan_centres(plan: HorizonPlan, sample: int, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`HorizonPlan.centres` at ``samples`` (none before ``sample``) by :func:`centres`."""
+    arrays = plan_arrays(plan, sample)
     samples = np.asarray(samples, dtype=np.int64)
     constant, weights = np.empty((len(samples), 2)), np.empty((len(samples), plan.slot_count))
     centres(samples, *arrays["timing"], arrays["positions"], arrays["slots"],

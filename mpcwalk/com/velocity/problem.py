@@ -135,7 +135,7 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         zmp_steps, zmp_normals, zmp_offsets, zmp_weights = plan_zmp_rows(
             plan, sample, steps, coefficients, limit, qp.zmp_margin)
         centre_constant, centre_weights = plan.cycle_centres(
-            sample, m, n, evaluate=lambda samples: plan_centres(plan, samples))[2:]
+            sample, m, n, evaluate=lambda samples: plan_centres(plan, sample, samples))[2:]
     else:
         zmp_steps, zmp_normals, zmp_offsets, zmp_weights = plan.zmp_rows(
             sample, steps, coefficients, limit, qp.zmp_margin)

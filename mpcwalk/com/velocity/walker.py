@@ -224,10 +224,10 @@ class VelocityWalker(WalkResults):
                 final = count
         elif self.start is not None and final is None:
             timing = Timing(self.double, self.single, self.start, None)
-            index = len(feet)
+            index, heading = len(feet), self._heading_reference()
             while timing.double_start(index) + self.double <= k + fine:
                 previous = feet[index - 1]
-                wanted = self._heading_at(timing.double_start(index))
+                wanted = float(heading.at(timing.double_start(index)))
                 yaw = previous.yaw + float(np.clip(math.remainder(wanted - previous.yaw, 2 * math.pi),
                                                    -self.region.max_turn, self.region.max_turn))
                 feet.append(FootRef(previous.side.other, yaw, None, index - len(self.supports)))
@@ -305,8 +305,7 @@ class VelocityWalker(WalkResults):
     def apply_cycle(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
         """Apply a cycle's first jerk for one MPC period and fix the footsteps whose swing begins."""
         k, m, pred = self.sample, self.m, self.pred
-        fine = (np.einsum("jab,bd->jad", pred.state_from_state[:m], self.com_state)
-                + pred.state_from_input[:m, :, 0, None] * jerk)
+        fine = pred.state_from_state[:m] @ self.com_state + pred.state_from_input[:m, :, 0, None] * jerk
         states = np.concatenate([self.com_state[None], fine[:-1]])
         self._states.append(states)
         self.history.extend(states[:, 0, :], self._current_reference,
