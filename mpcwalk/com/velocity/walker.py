@@ -119,6 +119,7 @@ class VelocityWalker(WalkResults):
         self.defer_stop = False  # this cycle plans a step in place instead of the stop
         self._ramp: tuple[tuple[float, float], int | None] = ((0.0, 0.0), None)  # from, start
         self._polygons: dict = {}  # polygon rows shared by the cycles' horizons
+        self._refs: dict[int, tuple[Footstep, FootRef]] = {}  # FootRef of each support
 
     # ----------------------------------------------------------------------------- commands
     @property
@@ -204,11 +205,18 @@ class VelocityWalker(WalkResults):
     def _heading_at(self, sample: int) -> float:
         return float(self._heading_reference().at(sample))
 
+    def _known(self, step: Footstep) -> FootRef:
+        """``FootRef.known(step)``, made once per support (kept by identity)."""
+        entry = self._refs.get(id(step))
+        if entry is None or entry[0] is not step:
+            entry = self._refs[id(step)] = (step, FootRef.known(step))
+        return entry[1]
+
     def horizon(self) -> HorizonPlan:
         """The supports of the current cycle's horizon."""
         self._update_start()
         k, fine, step = self.sample, self.m * self.n, self.double + self.single
-        feet = [FootRef.known(s) for s in self.supports]
+        feet = [self._known(step) for step in self.supports]
         final = self.final
         stopping = (self.start is not None and self.command.is_zero and final is None
                     and not self.defer_stop)
@@ -228,8 +236,8 @@ class VelocityWalker(WalkResults):
             while timing.double_start(index) + self.double <= k + fine:
                 previous = feet[index - 1]
                 wanted = float(heading.at(timing.double_start(index)))
-                yaw = previous.yaw + float(np.clip(math.remainder(wanted - previous.yaw, 2 * math.pi),
-                                                   -self.region.max_turn, self.region.max_turn))
+                turn = math.remainder(wanted - previous.yaw, 2 * math.pi)
+                yaw = previous.yaw + min(max(turn, -self.region.max_turn), self.region.max_turn)
                 feet.append(FootRef(previous.side.other, yaw, None, index - len(self.supports)))
                 index += 1
         timing = Timing(self.double, self.single, self.start, final)
@@ -322,7 +330,8 @@ class VelocityWalker(WalkResults):
                 self.final = final
             elif final == len(self.supports) - 1 and timing.double_start(final) < k + m:
                 self.final = final
-        for index, foot in enumerate(plan.feet):
+        first = len(plan.feet) - plan.slot_count  # the variables are the last feet
+        for index, foot in enumerate(plan.feet[first:], start=first):
             if foot.slot is not None and timing.swing_start(index) < k + m:
                 x, y = footsteps[foot.slot]
                 self.supports.append(Footstep(float(x), float(y), foot.yaw, foot.side))
