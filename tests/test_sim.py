@@ -367,3 +367,48 @@ def test_g1_walks_the_default_walk_on_a_stiffer_ground():
     result = simulate(robot="g1", generator="qp", sim=SimulationParameters(contact_time_constant=0.01))
     assert result.summary["upright"], result.summary
     assert np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2]) < 0.01
+
+
+def test_sim_walks_the_footsteps_a_velocity_walk_chose(tmp_path):
+    """``mpcwalk sim --velocity``: MuJoCo walks the footsteps the velocity QP chose, and stops on them.
+
+    The footsteps are chosen again here through the library (the walker on the robot's fitted
+    parameters and kinematic region); at the end of the simulation the measured CoM stands above
+    the middle of the last two, and the CoP of the contact forces lies inside their soles' hull.
+    """
+    import json
+
+    from mpcwalk.body.kinematic_region import robot_kinematic_region
+    from mpcwalk.cli.velocity import walk_schedule
+    from mpcwalk.com.velocity import VelocitySchedule, VelocityWalker, velocity_walking_parameters
+    from mpcwalk.com.velocity.params import VelocityCommand
+    from mpcwalk.sim import robot_walking_parameters
+
+    record, summary = tmp_path / "v.npz", tmp_path / "v.json"
+    result = subprocess.run([sys.executable, "-m", "mpcwalk.cli", "sim", "--velocity", "0.2 0 0.1",
+                             "--duration", "4", "--out", str(record), "--summary-json", str(summary),
+                             "--no-progress"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(summary.read_text())["upright"]
+    params = robot_walking_parameters(velocity_walking_parameters(), "hrp2like")
+    walker = walk_schedule(VelocityWalker(params, None, robot_kinematic_region("hrp2like")),
+                           VelocitySchedule.constant(VelocityCommand(0.2, 0.0, 0.1)), 4.0, settle=True)
+    last = walker.plan.supports[-2:]
+    assert {step.side for step in last} == {Side.LEFT, Side.RIGHT} and walker.plan.step_count >= 3
+    data = np.load(record)
+    middle = np.mean([[step.x, step.y] for step in last], axis=0)
+    assert np.linalg.norm(data["com_measured"][-1, :2] - middle) < 0.01
+    description = robots.robot_description("hrp2like")
+    corners = [_corners(np.array([s.x, s.y, 0.0, 0.0, 0.0, s.yaw]), description.foot_length,
+                        description.foot_width) for s in last]
+    hull = convex_hull(np.array([c for foot in corners for c in foot]))
+    left, right = data["force_left"][-1, 2], data["force_right"][-1, 2]
+    cop = (left * data["cop_left"][-1] + right * data["cop_right"][-1]) / (left + right)
+    assert signed_distance_inside(cop, hull) > 0.01
+
+
+def test_sim_refuses_footsteps_with_a_velocity_walk():
+    result = subprocess.run([sys.executable, "-m", "mpcwalk.cli", "sim", "--velocity", "0.2 0 0",
+                             "--steps", "0 0.095 0 0.2 -0.19 0"], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert "--steps" in result.stderr and len(result.stderr.strip().splitlines()) == 1

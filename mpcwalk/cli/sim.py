@@ -11,6 +11,7 @@ from pathlib import Path
 from ..com.pipeline import GENERATORS
 from ..output import OutputFiles
 from .common import add_walk_arguments, check_output_flags, footstep_plan, qp_parameters, walking_parameters
+from .velocity import add_velocity_arguments, velocity_parameters, velocity_walk, wants_velocity
 from .wholebody import fit_to_robot
 
 
@@ -18,6 +19,7 @@ def add_parser(commands) -> None:
     """Register ``sim``."""
     sim = commands.add_parser("sim", help="walk the robot in MuJoCo (closed loop), with pushes")
     add_walk_arguments(sim)
+    add_velocity_arguments(sim)
     sim.add_argument("--generator", choices=GENERATORS, default="qp",
                      help="CoM generator of the planned walk (default %(default)s)")
     sim.add_argument("--robot", default="hrp2like", help="robot of robots/ (%(default)s)")
@@ -59,8 +61,7 @@ def command_sim(args: argparse.Namespace) -> int:
     disturbances = Disturbances(pushes=tuple(Push.parse(text) for text in args.push),
                                 trunk_mass_scale=args.trunk_mass_scale,
                                 trunk_com_offset=tuple(args.trunk_com_offset))
-    _, params, limits = fit_to_robot(args, walking_parameters(args))
-    plan, params = footstep_plan(args, params, limits)
+    plan, params = simulated_plan(args)
     qp = None
     if args.generator == "qp":
         qp = qp_parameters(args, params)
@@ -101,3 +102,31 @@ def command_sim(args: argparse.Namespace) -> int:
             if key in summary:
                 print(f"wrote {summary[key]}")
     return 0
+
+
+def simulated_plan(args: argparse.Namespace):
+    """``(plan, params)`` of the walk to simulate, fitted to ``--robot``.
+
+    With ``--velocity`` / ``--velocity-file`` the velocity QP chooses the footsteps first, on the
+    robot's kinematic region, for ``--duration``, then stops (the CoM at rest 1.5 s after the last
+    landing). The simulation then walks those footsteps with the parameters whose schedule is the
+    velocity walk's (:meth:`~mpcwalk.com.velocity.VelocityWalker.reference_parameters`): its
+    generator (``--generator``) replans the CoM on them from the measured state as for any
+    footstep plan; the footsteps themselves stay those the velocity QP chose.
+
+    Raises:
+        CommandError: For ``--steps`` or ``--commands`` together with a velocity walk.
+    """
+    if wants_velocity(args):
+        from ..body.kinematic_region import robot_kinematic_region  # noqa: PLC0415
+        from ..errors import CommandError  # noqa: PLC0415
+
+        for flag in ("steps", "commands"):
+            if getattr(args, flag, None) is not None:
+                raise CommandError(f"--{flag}", "a velocity walk chooses its own footsteps: give "
+                                   "--velocity / --velocity-file or footsteps, not both")
+        params = fit_to_robot(args, velocity_parameters(args))[1]
+        walker = velocity_walk(args, params, robot_kinematic_region(args.robot), settle=True)[0]
+        return walker.plan, walker.reference_parameters()
+    _, params, limits = fit_to_robot(args, walking_parameters(args))
+    return footstep_plan(args, params, limits)

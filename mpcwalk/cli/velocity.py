@@ -69,15 +69,44 @@ def velocity_schedule(args: argparse.Namespace) -> VelocitySchedule:
 SETTLE_TIME = 1.5
 
 
-def run_velocity(args: argparse.Namespace) -> int:
-    """Run the velocity walk of ``walk`` and write its outputs."""
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise CommandError("--duration", f"must be a positive number of seconds, got {args.duration!r}")
-    schedule = velocity_schedule(args)
-    params = velocity_walking_parameters(
+def velocity_parameters(args: argparse.Namespace):
+    """The velocity walk's :class:`~mpcwalk.params.WalkingParameters` from the walk flags.
+
+    0.7 / 0.1 s single / double support unless the flags say otherwise
+    (:func:`~mpcwalk.com.velocity.velocity_walking_parameters`).
+    """
+    return velocity_walking_parameters(
         single_support_time=args.single_support, double_support_time=args.double_support,
         step_height=args.step_height, com_height=args.com_height, sampling_period=args.sampling_period,
         preview_time=args.preview_time, gravity=args.gravity)
+
+
+def velocity_walk(args: argparse.Namespace, params, region, settle: bool) -> tuple[VelocityWalker, float]:
+    """Walk ``--velocity`` / ``--velocity-file`` for ``--duration``: the walker and its time [s].
+
+    Args:
+        args: The parsed flags.
+        params: Walking parameters of the walk.
+        region: The kinematic region of the footsteps (None: the walker's default).
+        settle: Stop after the duration and wait until the CoM is at rest
+            (:func:`walk_schedule`), for the stages that need a whole walk (whole body, simulator).
+
+    Raises:
+        CommandError: For a non-positive duration, or a malformed velocity.
+    """
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise CommandError("--duration", f"must be a positive number of seconds, got {args.duration!r}")
+    schedule = velocity_schedule(args)
+    qp = VelocityQpParameters(solver=args.velocity_solver,
+                              on_infeasible_command="clamp" if args.clamp_velocity else "error")
+    start = time.perf_counter()
+    walker = walk_schedule(VelocityWalker(params, qp, region), schedule, args.duration, settle=settle)
+    return walker, time.perf_counter() - start
+
+
+def run_velocity(args: argparse.Namespace) -> int:
+    """Run the velocity walk of ``walk`` and write its outputs."""
+    params = velocity_parameters(args)
     region = None
     if args.robot is not None or args.whole_body:
         from ..body.kinematic_region import robot_kinematic_region
@@ -86,12 +115,7 @@ def run_velocity(args: argparse.Namespace) -> int:
         region = robot_kinematic_region(args.robot or DEFAULT_ROBOT)
         if args.whole_body:
             params = fit_to_robot(args, params)[1]
-    qp = VelocityQpParameters(solver=args.velocity_solver,
-                              on_infeasible_command="clamp" if args.clamp_velocity else "error")
-    start = time.perf_counter()
-    walker = walk_schedule(VelocityWalker(params, qp, region), schedule, args.duration,
-                           settle=args.whole_body)
-    elapsed = time.perf_counter() - start
+    walker, elapsed = velocity_walk(args, params, region, settle=args.whole_body)
     if args.whole_body:
         return run_velocity_wholebody(args, walker)
     trajectory, reference, plan = walker.trajectory(), walker.reference(), walker.plan
@@ -105,7 +129,7 @@ def run_velocity(args: argparse.Namespace) -> int:
     else:
         print(f"{summary['steps']} steps chosen by the velocity QP, {summary['duration_s']:.2f} s walk "
               f"in {elapsed * 1e3:.0f} ms ({len(trajectory.diagnostics['cycle_times'])} cycles, "
-              f"solver {qp.solver})")
+              f"solver {walker.qp.solver})")
         print(f"ZMP margin in its support polygon min {summary['zmp_margin_min_m'] * 100:.2f} cm")
         for key in ("out", "plot"):
             if key in summary:
