@@ -1,6 +1,6 @@
 """Velocity walk cycle times: one ``VelocityWalker.advance()`` per 0.1 s MPC period.
 
-Usage: python benchmarks/bench_velocity.py [--passes P] [--json]
+Usage: python benchmarks/bench_velocity.py [--passes P] [--json] [--long MINUTES]
 
 Three walks (forward 0.25 m/s, lateral 0.1 m/s, turning 0.2 m/s at 0.2 rad/s), each 6 s at the
 command then 3 s at zero (a stop), ``P`` passes each (3 by default), garbage collector off,
@@ -9,6 +9,10 @@ Prints, per walk, the median and p99 over all cycles of all passes and the p99 o
 fastest pass (the figure without most preemptions of a loaded machine), with the load average.
 Only the public ``VelocityWalker`` API is used, so the same script times any version of it
 (``PYTHONPATH=<old checkout> python benchmarks/bench_velocity.py``).
+
+``--long MINUTES`` walks forward at 0.2 m/s turning at 0.05 rad/s for that long instead and
+prints the cycle median over the 50 s after the first minute and over the walk's last 50 s, with
+the supports walked: whether a cycle's cost grows with the length of the walk.
 """
 
 from __future__ import annotations
@@ -47,11 +51,36 @@ def one_pass(command) -> np.ndarray:
     return np.array(times)
 
 
+def long_walk(minutes: float) -> dict:
+    """Cycle medians [us] early and late in a walk of ``minutes``, and the supports walked."""
+    walker = VelocityWalker()
+    walker.set_velocity(0.2, 0.0, 0.05)
+    cycles = round(minutes * 60.0 / walker.qp.period)
+    window = round(50.0 / walker.qp.period)
+    times = np.zeros(cycles)
+    for index in range(cycles):
+        start = time.perf_counter()
+        walker.advance()
+        times[index] = time.perf_counter() - start
+    early = times[round(60.0 / walker.qp.period):][:window]
+    return {"minutes": minutes, "supports": len(walker.supports),
+            "median_after_1_min_us": float(np.median(early) * 1e6),
+            "median_last_50_s_us": float(np.median(times[-window:]) * 1e6)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--passes", type=int, default=3)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--long", type=float, metavar="MINUTES")
     args = parser.parse_args()
+    if args.long:
+        result = long_walk(args.long)
+        print(json.dumps(result, indent=2) if args.json else
+              f"{result['minutes']:g} min, {result['supports']} supports: cycle median "
+              f"{result['median_after_1_min_us']:.1f} us after the first minute, "
+              f"{result['median_last_50_s_us']:.1f} us over the last 50 s")
+        return
     one_pass(WALKS["forward"])  # imports, compiled kernels
     results = {"load_average_start": [round(v, 2) for v in os.getloadavg()]}
     for name, command in WALKS.items():

@@ -392,3 +392,30 @@ def test_whitening_kernel_against_numpy():
     expected = np.linalg.inv(np.linalg.cholesky(hessian))
     assert np.abs(out - expected).max() < 1e-9 * np.abs(expected).max()
     assert not cholesky_inverse(-np.eye(3), np.empty((3, 3)))
+
+
+def test_horizon_feet_follow_the_supports_also_on_a_copy_that_walks_on():
+    """The horizon's known feet are the supports, made once each; a copy's steps stay its own."""
+    import copy
+
+    walker = VelocityWalker()
+    walker.set_velocity(0.2, 0.0, 0.1)
+    for _ in range(30):
+        walker.advance()
+
+    def known(w):  # the known feet of the horizon (walking: no stop foot added), and the supports
+        feet = [f for f in w.horizon().feet if f.slot is None]
+        return [(f.side, f.yaw, tuple(f.position)) for f in feet], \
+            [(s.side, s.yaw, (s.x, s.y)) for s in w.supports]
+
+    probe = copy.copy(walker)  # as the stop's look-ahead does: lists copied, caches shared
+    probe.supports, probe.history = list(walker.supports), walker.history.copy()
+    probe.reset_records()
+    before = len(walker.supports)
+    for _ in range(12):
+        probe.advance()
+    assert len(probe.supports) > before
+    for w in (probe, walker):
+        feet, supports = known(w)
+        assert feet == supports
+    assert len(walker.supports) == before

@@ -215,7 +215,7 @@ class HorizonPlan:
     def __init__(self, feet: list[FootRef], timing: Timing, standing: tuple[Footstep, Footstep],
                  params: WalkingParameters, cache: dict | None = None):
         self.feet, self.timing, self.params = feet, timing, params
-        self.slot_count = sum(foot.slot is not None for foot in feet)
+        self.slot_count = next((i for i, foot in enumerate(reversed(feet)) if foot.slot is None), len(feet))
         self.standing = tuple(FootRef.known(step) for step in standing)
         self._middle: FootRef | None = None
         self._cycle_centres: tuple | None = None

@@ -141,10 +141,8 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
             sample, steps, coefficients, limit, qp.zmp_margin)
         centre_constant, centre_weights = plan.cycle_centres(sample, m, n)[2:]
     kinematic = [[], [], [], []]
-    for index, foot in enumerate(plan.feet):
-        if foot.slot is None:
-            continue
-        previous = plan.feet[index - 1]
+    for index in range(len(plan.feet) - plan.slot_count, len(plan.feet)):  # the variables: the tail
+        foot, previous = plan.feet[index], plan.feet[index - 1]
         local_normals, local_offsets = region.halfplanes(foot.side)
         cos, sin = math.cos(foot.yaw), math.sin(foot.yaw)  # displacement in the new foot's frame
         world = local_normals @ np.array([[cos, sin], [-sin, cos]])

@@ -119,7 +119,8 @@ class VelocityWalker(WalkResults):
         self.defer_stop = False  # this cycle plans a step in place instead of the stop
         self._ramp: tuple[tuple[float, float], int | None] = ((0.0, 0.0), None)  # from, start
         self._polygons: dict = {}  # polygon rows shared by the cycles' horizons
-        self._refs: dict[int, tuple[Footstep, FootRef]] = {}  # FootRef of each support
+        self._known_steps: list[Footstep] = []  # the supports whose FootRef is made ...
+        self._known_refs: list[FootRef] = []  # ... and those FootRefs (_known_feet)
 
     # ----------------------------------------------------------------------------- commands
     @property
@@ -205,18 +206,28 @@ class VelocityWalker(WalkResults):
     def _heading_at(self, sample: int) -> float:
         return float(self._heading_reference().at(sample))
 
-    def _known(self, step: Footstep) -> FootRef:
-        """``FootRef.known(step)``, made once per support (kept by identity)."""
-        entry = self._refs.get(id(step))
-        if entry is None or entry[0] is not step:
-            entry = self._refs[id(step)] = (step, FootRef.known(step))
-        return entry[1]
+    def _known_feet(self) -> list[FootRef]:
+        """``FootRef.known`` of every support, each made once: a new list (the caller's to extend).
+
+        Supports are only appended (or replaced wholesale), so the list made for them is kept and
+        extended when they grow; it is rebuilt when its last support is not theirs any more. A
+        cycle therefore costs a list copy, not a Python loop over the walk's every support.
+        """
+        steps, refs, supports = self._known_steps, self._known_refs, self.supports
+        count = len(steps)
+        if count > len(supports) or (count and supports[count - 1] is not steps[-1]):
+            steps, refs, count = [], [], 0
+        if count < len(supports):  # new lists, never extended in place: copies share them
+            added = supports[count:]
+            steps, refs = steps + added, refs + [FootRef.known(step) for step in added]
+            self._known_steps, self._known_refs = steps, refs
+        return list(refs)
 
     def horizon(self) -> HorizonPlan:
         """The supports of the current cycle's horizon."""
         self._update_start()
         k, fine, step = self.sample, self.m * self.n, self.double + self.single
-        feet = [self._known(step) for step in self.supports]
+        feet = self._known_feet()
         final = self.final
         stopping = (self.start is not None and self.command.is_zero and final is None
                     and not self.defer_stop)
