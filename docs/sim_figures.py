@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mpcwalk.com.pipeline import plan_from_steps, straight_steps
-from mpcwalk.sim import Disturbances, Push, robot_walking_parameters, simulate, simulation_reference
+from sim_cases import acceptance_setting
+
+from mpcwalk.sim import simulate
 from mpcwalk.sim.figure import plot_simulation
 
 HERE = Path(__file__).resolve().parent
@@ -19,13 +20,7 @@ def row(name, result):
 
 
 def main() -> None:
-    params = robot_walking_parameters(None, "hrp2like")
-    reference = simulation_reference(None, None)
-    single = [p for p in reference.schedule.phases if p.kind.value == "single"][1]
-    middle = (single.start_sample + single.sample_count / 2) * params.sampling_period
-    push = Disturbances(pushes=(Push(middle, 0.0, 100.0, 0.1),))
-    straight = plan_from_steps(straight_steps(feet_spacing=params.feet_spacing), params)
-    heavy = Disturbances(trunk_mass_scale=1.1, trunk_com_offset=(0.02, 0.0, 0.0))
+    middle, push, straight, heavy = acceptance_setting()
     cases = {
         "default walk, QP closed loop": dict(generator="qp"),
         "default walk, preview closed loop": dict(generator="preview"),

@@ -8,15 +8,9 @@ ground (contact time constant 20 ms) and on a stiffer one (5 ms).
 
 from __future__ import annotations
 
-from mpcwalk.com.pipeline import plan_from_steps, straight_steps
-from mpcwalk.sim import (
-    Disturbances,
-    Push,
-    SimulationParameters,
-    robot_walking_parameters,
-    simulate,
-    simulation_reference,
-)
+from sim_cases import acceptance_setting
+
+from mpcwalk.sim import SimulationParameters, simulate
 from mpcwalk.sim.params import ControlParameters
 
 
@@ -28,13 +22,7 @@ def cell(result) -> str:
 
 
 def main() -> None:
-    params = robot_walking_parameters(None, "hrp2like")
-    reference = simulation_reference(None, None)
-    single = [p for p in reference.schedule.phases if p.kind.value == "single"][1]
-    middle = (single.start_sample + single.sample_count / 2) * params.sampling_period
-    push = Disturbances(pushes=(Push(middle, 0.0, 100.0, 0.1),))
-    straight = plan_from_steps(straight_steps(feet_spacing=params.feet_spacing), params)
-    heavy = Disturbances(trunk_mass_scale=1.1, trunk_com_offset=(0.02, 0.0, 0.0))
+    middle, push, straight, heavy = acceptance_setting()
     cases = {
         "default walk, QP": dict(generator="qp"),
         "default walk, preview": dict(generator="preview"),
