@@ -115,29 +115,3 @@ def test_compiled_walk_equals_numpy_walk(name):
     assert np.abs(jerks_a - jerks_b).max() < 1e-9 * max(1.0, np.abs(jerks_a).max())
     assert [c["stop_deferred"] for c in reference._cycles] == [c["stop_deferred"] for c in compiled._cycles]
     assert [c["fine_sampling"] for c in reference._cycles] == [c["fine_sampling"] for c in compiled._cycles]
-
-
-def test_sole_pair_hull_equals_scipy_hull():
-    """The compiled hull of two soles: the half-planes of scipy's ConvexHull (as a set of rows)."""
-    from scipy.spatial import ConvexHull
-
-    from mpcwalk.com.velocity.hull import sole_corners, sole_pair_hull
-
-    rng = np.random.default_rng(5)
-    cases = [((0.0, 0.1, 0.0), (0.0, -0.1, 0.0)), ((0.2, 0.1, 0.3), (0.0, -0.1, 0.3)),
-             ((0.0, 0.0, 0.0), (0.0, 0.0, 0.5))]
-    cases += [(tuple(rng.normal(scale=(0.2, 0.2, 0.6))), tuple(rng.normal(scale=(0.2, 0.2, 0.6))))
-              for _ in range(200)]
-    for first, second in cases:
-        normals, offsets = sole_pair_hull(first, second, 0.22, 0.12)
-        points = np.vstack([sole_corners(*first, 0.22, 0.12), sole_corners(*second, 0.22, 0.12)])
-        hull = ConvexHull(points)
-        vertices = points[hull.vertices]
-        assert len(vertices) == len(offsets)
-        # Every point inside, every hull vertex on two of the edges, counter-clockwise normals.
-        assert (points @ normals.T - offsets <= 1e-12).all()
-        on_edge = np.abs(vertices @ normals.T - offsets) < 1e-12
-        assert (on_edge.sum(axis=1) == 2).all()
-        following = np.roll(normals, -1, axis=0)
-        turns = normals[:, 0] * following[:, 1] - normals[:, 1] * following[:, 0]
-        assert (turns > 0).all()

@@ -31,11 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...geometry import rotation_2d
+from ...geometry import convex_hull, halfplanes, rotation_2d
 from ...params import WalkingParameters
 from ...steps.footsteps import Footstep, Side
 from ...steps.reference import quintic
-from .hull import sole_pair_hull
 
 
 class Phase(enum.Enum):
@@ -372,9 +371,11 @@ class HorizonPlan:
         return rows
 
     def _hull(self, first: FootRef, second: FootRef) -> SupportRows:
-        normals, offsets = sole_pair_hull(
-            (*first.position, first.yaw), (*second.position, second.yaw), self.params.foot_length,
-            self.params.foot_width)
+        """The hull of two known soles (scipy's Qhull), made once per pair (the rows are cached)."""
+        corners = [Footstep(*foot.position, foot.yaw, foot.side).sole(self.params.foot_length,
+                                                                      self.params.foot_width)
+                   for foot in (first, second)]
+        normals, offsets = halfplanes(convex_hull(np.vstack(corners)))
         return SupportRows(normals, offsets, np.zeros(self.slot_count))
 
     def _sole(self, foot: FootRef) -> SupportRows:
