@@ -59,6 +59,18 @@ def _affine_rows(matrix, constant, index, count, offset, qx, qy, out):  # pragma
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
+def rollout_fine(fine_from_state, fine_from_jerk, com_state, jerks, out):  # pragma: no cover
+    """The fine samples of the first MPC period, ``out[j] = S_j x + s_j u_0`` per axis, into ``out``."""
+    for j in range(fine_from_state.shape[0]):
+        for a in range(3):
+            for axis in range(2):
+                value = fine_from_jerk[j, a] * jerks[0, axis]
+                for b in range(3):
+                    value += fine_from_state[j, a, b] * com_state[b, axis]
+                out[j, a, axis] = value
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variables_constant,
               zmp, zmp_constant, acceleration, acceleration_constant, capture, capture_constant,
               jerks, jerks_constant, fine_from_state, fine_from_jerk, grid, identity, flags, numbers,
@@ -83,13 +95,7 @@ def _evaluate(sample, com_state, previous_jerk, zmp_reference, variables, variab
         qx[c], qy[c] = q[c, 0], q[c, 1]
     _affine_rows(variables, variables_constant, identity, n, 0, qx, qy, out_variables)
     _affine_rows(jerks, jerks_constant, identity, n, 0, qx, qy, out_jerks)
-    for j in range(m):
-        for a in range(3):
-            for d in range(2):
-                value = fine_from_jerk[j, a] * out_jerks[0, d]
-                for b in range(3):
-                    value += fine_from_state[j, a, b] * com_state[b, d]
-                out_fine[j, a, d] = value
+    rollout_fine(fine_from_state, fine_from_jerk, com_state, out_jerks, out_fine)
     if not constrained:
         out_scalars[0], out_scalars[1], out_scalars[2] = 0.0, np.inf, 0.0
         return np.inf

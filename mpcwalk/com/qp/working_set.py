@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .kernels import FASTMATH, gather, row_values
+from .kernels import FASTMATH, gather, rollout_fine, row_values
 
 #: DAQP's ``sense`` bits: active (a warm start), and the lower bound of a two-sided row.
 ACTIVE, LOWER = 1, 2
@@ -327,10 +327,4 @@ def apply_deviation(d, jerk_input, fine_from_state, fine_from_jerk, com_state, v
             for c in range(n):
                 value += jerk_input[i, c] * d[axis * n + c]
             jerks[i, axis] += value
-    for j in range(fine_from_state.shape[0]):
-        for a in range(3):
-            for axis in range(2):
-                value = fine_from_jerk[j, a] * jerks[0, axis]
-                for b in range(3):
-                    value += fine_from_state[j, a, b] * com_state[b, axis]
-                fine[j, a, axis] = value
+    rollout_fine(fine_from_state, fine_from_jerk, com_state, jerks, fine)
