@@ -21,6 +21,7 @@ from .com.mpc import QpWalkingMpc, compare_generators, zmp_margin
 from .com.online import OnlineWalker
 from .com.preview import PreviewController, PreviewGains, PreviewState, compute_gains
 from .com.qp.params import QpParameters
+from .com.viability import capture_interval, recoverable_velocity_errors
 from .com.velocity import (
     KinematicRegion,
     VelocityCommand,
@@ -131,6 +132,7 @@ __all__ = [
     "arc_centered",
     "available_robots",
     "build_schedule",
+    "capture_interval",
     "check_feasibility",
     "check_leg_kinematics",
     "compare_generators",
@@ -138,6 +140,7 @@ __all__ = [
     "last_support",
     "leg_inverse_kinematics",
     "load_gains",
+    "recoverable_velocity_errors",
     "load_model",
     "multibody_zmp",
     "parse_command",

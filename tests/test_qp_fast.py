@@ -173,15 +173,15 @@ def test_every_constrained_cycle_agrees_with_proxsuite_and_casadi(walk):
     """Every constrained cycle: proxsuite, and casadi's qpOASES on the condensed QP, to 1e-7.
 
     casadi's independent multiple-shooting formulation (:mod:`mpcwalk.com.qp.casadi_backend`)
-    also solves every cycle of the short walk, and the cycle with the most active rows of the
-    long one (it builds one sparse qpOASES solver per constraint layout: about 10 s a cycle at
-    160 variables).
+    also solves every cycle of the small QPs' walk, and the cycle with the most active rows of
+    the large QPs' one (it builds one sparse qpOASES solver per constraint layout: about 10 s a
+    cycle at 160 variables).
     """
     controller, cycles = _constrained_cycles(walk)
     assert len(cycles) >= 5
-    long_walk = len(cycles) > 30
-    # proxsuite at its default 1e-9 agrees to 6e-9 (relative) on the long walk's cycles; at
-    # 1e-10 it reaches its iteration limit there. On the short walk it is asked for 1e-11.
+    long_walk = controller.condensed.variable_count > 100
+    # proxsuite at its default 1e-9 agrees to 6e-9 (relative) on the large QPs' cycles; at
+    # 1e-10 it reaches its iteration limit there. On the small ones it is asked for 1e-11.
     proxsuite = {"eps_abs": 1e-9} if long_walk else {"eps_abs": 1e-11, "max_iter": 100_000}
     others = {name: QpWalkingMpc(walk.params, replace(walk.qp_params, solver=name,
                                                       unconstrained_shortcut=False,

@@ -68,14 +68,14 @@ def default_walk(params: WalkingParameters | None = None):
 
 
 #: Sideways CoM velocity error [m/s] given at the start of every single support of the pushed walk.
-#: Issue 10 asked for 0.3 m/s. With the footsteps fixed, 0.21 m/s and more at the start of a
-#: 0.7 s single support cannot be caught, whichever the direction: towards the swing foot (where
-#: the next foot lands) or outwards over the stance foot's outer edge, every speed from 0.21 to
-#: 0.3 m/s makes the push's cycle infeasible (DAQP_INFEASIBLE), also with the acceleration
-#: bound raised from 4 to 8, 15 or 30 m/s^2. Presumably the capture point (``c + c'/omega``,
-#: 8.6 cm off at 0.3 m/s) is out of reach of the stance foot, so that the CoM diverges within
-#: the 1.6 s horizon and its acceleration leaves the bound the key-sample constraints need. So
-#: the walk uses 0.2 m/s, towards the swing foot.
+#: Issue 10 asked for 0.3 m/s. With the footsteps fixed no controller catches that: on the
+#: unpushed walk the capture point at a single support's start can move by at most about
+#: 0.25 m/s / omega either way and still be brought to rest by a ZMP inside the soles
+#: (:func:`mpcwalk.com.viability.recoverable_velocity_errors`, the LIPM viability bound, which
+#: ignores the QP's finite horizon and acceleration bound; tests/test_viability.py computes it on
+#: this walk). The QP, with those limits, catches up to 0.2 m/s: 0.205 m/s already makes a
+#: cycle infeasible (DAQP_INFEASIBLE), towards the swing foot or outwards alike. So the walk
+#: uses 0.2 m/s, towards the swing foot.
 PUSH_SPEED = 0.2
 
 
@@ -102,23 +102,29 @@ class ConstrainedWalk:
 
 
 def pushed_walk() -> ConstrainedWalk:
-    """The default walk with a sideways CoM velocity error at every single support's start.
+    """The seed's straight walk with a sideways CoM velocity error at every single support's start.
 
     :data:`PUSH_SPEED` (0.2 m/s; issue 10's 0.3 m/s cannot be caught with fixed footsteps). The
     error points away from the support foot, towards the swing foot, so the ZMP has to reach
-    the support sole's inner edge to catch it.
+    the support sole's inner edge to catch it. The walk is the seed's straight one (14 steps of
+    0.2 m, :func:`~mpcwalk.com.pipeline.straight_steps`) at :func:`bench_parameters`' timing:
+    the default walk's 4 single supports fill only 2.8 of its 6.9 s, and a push binds the
+    constraints for about half a step.
     """
     from ..com.mpc import QpParameters
+    from ..com.pipeline import straight_steps
 
-    plan, params, reference = default_walk()
+    params = bench_parameters()
+    plan = stepseq(steps_as_triples([float(v) for v in straight_steps().split()]), params=params)
+    reference = zmp_reference(plan, params)
     pushes = {}
     for phase in reference.schedule.phases:
         if phase.support_side is not None:  # a single support
             side = 1.0 if phase.support_side.value == "right" else -1.0  # towards the swing foot
             pushes[phase.start_sample] = (0.0, side * PUSH_SPEED)
     return ConstrainedWalk("pushed", params, QpParameters(), reference, pushes,
-                           f"default walk, {PUSH_SPEED:g} m/s sideways CoM velocity error at the "
-                           "start of every single support")
+                           f"seed's straight walk, {PUSH_SPEED:g} m/s sideways CoM velocity error "
+                           "at the start of every single support")
 
 
 def seed_timing_walk() -> ConstrainedWalk:
