@@ -144,6 +144,9 @@ def test_replanning_supports_and_receding_run(peer_setup):
     times = reference.time[: 400]
     samples, durations = peer.receding(times, 0.1, 1.6)
     assert len(durations) == 19 and samples.com_position.shape == (400, 3)
+    again = peer.sample(peer.plan(), reference.time)  # replanning left the walk's supports intact
+    np.testing.assert_allclose(again.com_position, peer.sample(trajectory, reference.time).com_position,
+                               atol=1e-9)
 
 
 def test_replanning_exactly_at_a_support_start():

@@ -210,8 +210,10 @@ class PlacoPeer:
             if beyond and supports[len(supports) - 1].is_both():
                 break  # placo needs a double support after every single support
             elapsed = (t - start) / (end - start) if position == 0 else 0.0
-            support.elapsed_ratio = min(max(elapsed, 0.0), 1.0 - 1e-6)  # copied by append
-            supports.append(support)
+            kept = support.elapsed_ratio
+            support.elapsed_ratio = min(max(elapsed, 0.0), 1.0 - 1e-6)
+            supports.append(support)  # appends a copy
+            support.elapsed_ratio = kept  # the walk's own supports stay unelapsed (for plan())
         return supports
 
     def replan_inputs(self, t: float, horizon: float | None = None):
