@@ -21,7 +21,6 @@ from .com.mpc import QpWalkingMpc, compare_generators, zmp_margin
 from .com.online import OnlineWalker
 from .com.preview import PreviewController, PreviewGains, PreviewState, compute_gains
 from .com.qp.params import QpParameters
-from .com.viability import capture_interval, recoverable_velocity_errors
 from .com.velocity import (
     KinematicRegion,
     VelocityCommand,
@@ -30,6 +29,7 @@ from .com.velocity import (
     VelocityWalker,
     walk_velocity,
 )
+from .com.viability import capture_interval, recoverable_velocity_errors
 from .errors import (
     CommandError,
     FootstepError,

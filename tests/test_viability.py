@@ -35,7 +35,7 @@ def quadrature_interval(sample: int, column: int) -> tuple[float, float]:
     breaks = list(np.arange(0.0, t_end - t0, 0.05))
     bounds = []
     for which in (0, 1):
-        value, _ = quad(lambda s: OMEGA * math.exp(-OMEGA * s) * extent(t0 + s, column)[which],
+        value, _ = quad(lambda s, which=which: OMEGA * math.exp(-OMEGA * s) * extent(t0 + s, column)[which],
                         0.0, t_end - t0, points=breaks, limit=2000, epsabs=1e-12)
         value += math.exp(-OMEGA * (t_end - t0)) * extent(t_end, column)[which]
         bounds.append(value)
