@@ -105,6 +105,7 @@ def next_cycle_feasible(walker: Any, plan: HorizonPlan, jerk: np.ndarray,
     probe = copy.copy(walker)
     probe.supports = list(walker.supports)
     probe.history = walker.history.copy()
+    probe.working = walker.working.copy()
     probe.reset_records()
     probe.apply_cycle(plan, jerk, footsteps)
     for fine in (False, True):

@@ -36,6 +36,7 @@ from .kernels import check_compiled
 from .params import VelocityQpParameters
 from .problem import VelocityCycle
 from .whitening import WhitenedQp, whiten
+from .working_set import WorkingSet
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,31 @@ def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None =
         raise NoSolutionFound(status, cycle, problem, reason)
     return VelocitySolution(whitened.physical(w), status, "daqp", 0.0, time.perf_counter() - start,
                             int(info["iterations"]), int(np.count_nonzero(z)), len(z), primal, dual)
+
+
+def solve_daqp_working(problem: QpProblem, cycle: VelocityCycle, working: WorkingSet,
+                       qp: VelocityQpParameters, period_samples: int, period_count: int,
+                       index: int | None = None) -> VelocitySolution:
+    """The default: DAQP on a working subset of the rows (:mod:`~mpcwalk.com.velocity.working_set`).
+
+    Same minimiser as :func:`solve_daqp` on all the rows (the reference, ``compiled=False``).
+    If the loop fails, :func:`solve_daqp` on all the rows is tried; if that fails too, its
+    :class:`~mpcwalk.errors.NoSolutionFound` names both statuses.
+    """
+    import daqp
+
+    start = time.perf_counter()
+    ok, z, status, reason, iterations, active, primal, dual = working.solve(
+        problem, cycle, period_samples, period_count, qp.residual_tolerance, daqp.solve)
+    if ok:
+        return VelocitySolution(z, status, "daqp", 0.0, time.perf_counter() - start, iterations,
+                                active, len(problem.u), primal, dual)
+    try:
+        return solve_daqp(problem, qp, index)
+    except NoSolutionFound as error:
+        raise NoSolutionFound(error.status, index, problem,
+                              f"on a working subset of the rows: {status} ({reason}); then on all "
+                              f"{len(problem.u)} rows: {error}") from None
 
 
 def _check_numpy(white: QpProblem, w: np.ndarray, z: np.ndarray, tolerance: float):

@@ -52,7 +52,8 @@ from .problem import VelocityCycle, VelocityQp, describe_cycle
 from .reference import HeadingReference, WalkHistory, instant_reference, window_terms
 from .reference_kernels import window_terms_compiled
 from .results import WalkResults
-from .solvers import VelocitySolution, solve_casadi, solve_daqp, solve_proxsuite
+from .solvers import VelocitySolution, solve_casadi, solve_daqp, solve_daqp_working, solve_proxsuite
+from .working_set import WorkingSet
 
 
 class VelocityWalker(WalkResults):
@@ -119,6 +120,7 @@ class VelocityWalker(WalkResults):
         self.defer_stop = False  # this cycle plans a step in place instead of the stop
         self._ramp: tuple[tuple[float, float], int | None] = ((0.0, 0.0), None)  # from, start
         self._polygons: dict = {}  # polygon rows shared by the cycles' horizons
+        self.working = WorkingSet()  # the daqp working subset's buffers and warm start
         self._known_steps: list[Footstep] = []  # the supports whose FootRef is made ...
         self._known_refs: list[FootRef] = []  # ... and those FootRefs (_known_feet)
 
@@ -292,6 +294,9 @@ class VelocityWalker(WalkResults):
             return solve_casadi(cycle, self.pred, self.qp, self.windows, index=index)
         problem = self.builder.build(cycle)
         build = time.perf_counter() - start
+        if solver == "daqp" and self.builder.compiled:
+            return replace(solve_daqp_working(problem, cycle, self.working, self.qp, self.m, self.n,
+                                              index), build_time=build)
         if solver == "daqp":
             return replace(solve_daqp(problem, self.qp, index, compiled=self.builder.compiled),
                            build_time=build)
