@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -56,8 +55,7 @@ def _attempt(walker: Any, fine: bool, probe: bool):
     start = time.perf_counter()
     plan, cycle = walker.describe(fine)
     described = time.perf_counter() - start
-    solution = walker.solve(cycle)
-    solution = replace(solution, build_time=solution.build_time + described)
+    solution = walker.solve(cycle, described=described)
     jerks, footsteps = walker.builder.split(solution.x, cycle.footstep_count)
     if probe and commits_stop(walker, plan) and not next_cycle_feasible(walker, plan, jerks[0],
                                                                         footsteps):

@@ -27,6 +27,7 @@ The ZMP centring reference is the support's centre, blended with the reference's
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,7 +83,7 @@ class Timing:
     start: int | None
     final: int | None
 
-    @property
+    @functools.cached_property
     def step(self) -> int:
         """Samples of one step (double plus single support)."""
         return self.double + self.single
@@ -186,7 +187,7 @@ class SupportRows:
         return np.abs(self.normals).sum(axis=1)
 
 
-def _key(foot: FootRef) -> tuple:
+def foot_key(foot: FootRef) -> tuple:
     """What a foot's polygon rows depend on (kept on the foot)."""
     key = foot.__dict__.get("_key")
     if key is None:
@@ -218,9 +219,9 @@ class HorizonPlan:
         self.standing = tuple(FootRef.known(step) for step in standing)
         self._middle: FootRef | None = None
         self._cycle_centres: tuple | None = None
-        self._cache: dict[tuple, SupportRows] = {} if cache is None else cache
-        if len(self._cache) > 4096:
-            self._cache.clear()
+        self.polygon_cache: dict[tuple, SupportRows] = {} if cache is None else cache
+        if len(self.polygon_cache) > 4096:
+            self.polygon_cache.clear()
 
     def _pair(self, index: int) -> tuple[FootRef, FootRef]:
         """``(previous, this)`` support of step ``index``, with the horizon's tail held."""
@@ -356,8 +357,8 @@ class HorizonPlan:
                 feet, shape = (before, after), "blend"
         # A hull does not depend on the number of footstep variables (its weights are zeros).
         key = (shape, progress if shape == "blend" else 0.0,
-               -1 if shape == "hull" else self.slot_count, *[_key(f) for f in feet])
-        rows = self._cache.get(key)
+               -1 if shape == "hull" else self.slot_count, *[foot_key(f) for f in feet])
+        rows = self.polygon_cache.get(key)
         if rows is not None and len(rows.weights) != self.slot_count:
             rows = SupportRows(rows.normals, rows.offsets, np.zeros(self.slot_count))
         if rows is None:
@@ -367,7 +368,7 @@ class HorizonPlan:
                 rows = self._sole(feet[0])
             else:
                 rows = self._blend(*feet, progress)
-            self._cache[key] = rows
+            self.polygon_cache[key] = rows
         return rows
 
     def _hull(self, first: FootRef, second: FootRef) -> SupportRows:

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .horizon import HorizonPlan, Phase
+from .horizon import HorizonPlan, Phase, foot_key
 
 #: Largest number of rows of a sole or blend polygon.
 _BLEND_ROWS = 8
@@ -219,17 +219,7 @@ def plan_arrays(plan: HorizonPlan, sample: int) -> dict:
             positions[index] = foot.position
         else:
             slots[index] = foot.slot
-    hulls = [plan.phase_polygon(Phase.INITIAL, -1, 1.0)]
-    final_hull = -1
-    if timing.final is not None:
-        final_hull = len(hulls)
-        hulls.append(plan.phase_polygon(Phase.FINAL, timing.final, 1.0))
-    double_hulls = np.full(len(local), -1, dtype=np.int64)
-    for index in range(max(1, base), count):
-        if feet[index - 1].slot is None and feet[index].slot is None:
-            double_hulls[index - base] = len(hulls)
-            hulls.append(plan.phase_polygon(Phase.DOUBLE, index, 0.5))
-    sizes = np.array([len(h.offsets) for h in hulls], dtype=np.int64)
+    hull_arrays = _hull_arrays(plan, base)
     left, right = plan.standing
     params = plan.params
     arrays = {
@@ -238,14 +228,44 @@ def plan_arrays(plan: HorizonPlan, sample: int) -> dict:
                    -1 if timing.final is None else timing.final, base, count),
         "yaws": yaws, "positions": positions, "slots": slots,
         "half": (params.foot_length / 2, params.foot_width / 2),
+        "standing_centre": 0.5 * (left.position + right.position),
+        **hull_arrays,
+    }
+    plan.__dict__["_arrays"] = arrays
+    return arrays
+
+
+def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
+    """The hulls of the plan from ``base`` on (standing, final, known pairs), stacked.
+
+    Kept in the plan's polygon cache under what they depend on (the known feet from ``base - 1``
+    on, the final index), so that the cycles of one step share them.
+    """
+    feet, final = plan.feet, plan.timing.final
+    key = ("hull arrays", base, len(feet), final,
+           *[None if foot.slot is not None else foot_key(foot) for foot in feet[max(0, base - 1):]])
+    cached = plan.polygon_cache.get(key)
+    if cached is not None:
+        return cached
+    hulls = [plan.phase_polygon(Phase.INITIAL, -1, 1.0)]
+    final_hull = -1
+    if final is not None:
+        final_hull = len(hulls)
+        hulls.append(plan.phase_polygon(Phase.FINAL, final, 1.0))
+    double_hulls = np.full(len(feet) - base, -1, dtype=np.int64)
+    for index in range(max(1, base), len(feet)):
+        if feet[index - 1].slot is None and feet[index].slot is None:
+            double_hulls[index - base] = len(hulls)
+            hulls.append(plan.phase_polygon(Phase.DOUBLE, index, 0.5))
+    sizes = np.array([len(h.offsets) for h in hulls], dtype=np.int64)
+    arrays = {
         "hull_normals": np.concatenate([h.normals for h in hulls]),
         "hull_offsets": np.concatenate([h.offsets for h in hulls]),
         "hull_first": np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64),
         "hull_size": sizes, "final_hull": final_hull, "double_hulls": double_hulls,
-        "standing_centre": 0.5 * (left.position + right.position),
         "max_rows": max(_BLEND_ROWS, int(sizes.max())),
     }
-    plan.__dict__["_arrays"] = arrays
+    plan.polygon_cache[key] = arrays
     return arrays
 
 

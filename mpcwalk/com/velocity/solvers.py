@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -102,12 +102,13 @@ def solve_daqp(problem: QpProblem, qp: VelocityQpParameters, cycle: int | None =
 
 def solve_daqp_working(problem: QpProblem, cycle: VelocityCycle, working: WorkingSet,
                        qp: VelocityQpParameters, period_samples: int, period_count: int,
-                       index: int | None = None) -> VelocitySolution:
+                       index: int | None = None, build_time: float = 0.0) -> VelocitySolution:
     """The default: DAQP on a working subset of the rows (:mod:`~mpcwalk.com.velocity.working_set`).
 
     Same minimiser as :func:`solve_daqp` on all the rows (the reference, ``compiled=False``).
     If the loop fails, :func:`solve_daqp` on all the rows is tried; if that fails too, its
-    :class:`~mpcwalk.errors.NoSolutionFound` names both statuses.
+    :class:`~mpcwalk.errors.NoSolutionFound` names both statuses. ``build_time`` [s] is
+    recorded in the solution.
     """
     import daqp
 
@@ -115,10 +116,10 @@ def solve_daqp_working(problem: QpProblem, cycle: VelocityCycle, working: Workin
     ok, z, status, reason, iterations, active, primal, dual = working.solve(
         problem, cycle, period_samples, period_count, qp.residual_tolerance, daqp.solve)
     if ok:
-        return VelocitySolution(z, status, "daqp", 0.0, time.perf_counter() - start, iterations,
-                                active, len(problem.u), primal, dual)
+        return VelocitySolution(z, status, "daqp", build_time, time.perf_counter() - start,
+                                iterations, active, len(problem.u), primal, dual)
     try:
-        return solve_daqp(problem, qp, index)
+        return replace(solve_daqp(problem, qp, index), build_time=build_time)
     except NoSolutionFound as error:
         raise NoSolutionFound(error.status, index, problem,
                               f"on a working subset of the rows: {status} ({reason}); then on all "

@@ -197,13 +197,20 @@ class VelocityWalker(WalkResults):
             self.start, self.supports = None, []
 
     def _heading_reference(self) -> HeadingReference:
+        """The heading reference of the current state (made once per state: a cycle asks often)."""
+        key = (self.heading, self.command, self.start, self.final, self.sample, self._ramp)
+        cached = self.__dict__.get("_heading_cache")
+        if cached is not None and cached[0] == key:
+            return cached[1]
         moving = not (self.start is None or self.stopped or self.command.is_zero)
         origin = max(self.sample, self.start or 0)
         period = self.params.sampling_period
         ramp_from, ramp_start = self._ramp
-        return HeadingReference(self.heading, self.command.wz if moving else 0.0, origin, period,
-                                (self.start or 0) if ramp_start is None else ramp_start,
-                                round(self.qp.start_ramp_time / period), ramp_from)
+        reference = HeadingReference(self.heading, self.command.wz if moving else 0.0, origin, period,
+                                     (self.start or 0) if ramp_start is None else ramp_start,
+                                     round(self.qp.start_ramp_time / period), ramp_from)
+        self._heading_cache = (key, reference)
+        return reference
 
     def _heading_at(self, sample: int) -> float:
         return float(self._heading_reference().at(sample))
@@ -285,18 +292,23 @@ class VelocityWalker(WalkResults):
     def _walking(self, plan: HorizonPlan) -> bool:
         return self.start is not None and plan.timing.final is None
 
-    def solve(self, cycle: VelocityCycle, solver: str | None = None) -> VelocitySolution:
-        """Solve one cycle's QP with ``solver`` (the configured one if None)."""
+    def solve(self, cycle: VelocityCycle, solver: str | None = None,
+              described: float = 0.0) -> VelocitySolution:
+        """Solve one cycle's QP with ``solver`` (the configured one if None).
+
+        ``described``: time already spent describing the cycle [s], added to ``build_time``.
+        """
         solver = solver or self.qp.solver
         start = time.perf_counter()
         index = len(self._cycles)
         if solver == "casadi":
-            return solve_casadi(cycle, self.pred, self.qp, self.windows, index=index)
+            solution = solve_casadi(cycle, self.pred, self.qp, self.windows, index=index)
+            return replace(solution, build_time=solution.build_time + described)
         problem = self.builder.build(cycle)
-        build = time.perf_counter() - start
+        build = time.perf_counter() - start + described
         if solver == "daqp" and self.builder.compiled:
-            return replace(solve_daqp_working(problem, cycle, self.working, self.qp, self.m, self.n,
-                                              index), build_time=build)
+            return solve_daqp_working(problem, cycle, self.working, self.qp, self.m, self.n,
+                                      index, build_time=build)
         if solver == "daqp":
             return replace(solve_daqp(problem, self.qp, index, compiled=self.builder.compiled),
                            build_time=build)
