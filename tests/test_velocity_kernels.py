@@ -115,3 +115,23 @@ def test_compiled_walk_equals_numpy_walk(name):
     assert np.abs(jerks_a - jerks_b).max() < 1e-9 * max(1.0, np.abs(jerks_a).max())
     assert [c["stop_deferred"] for c in reference._cycles] == [c["stop_deferred"] for c in compiled._cycles]
     assert [c["fine_sampling"] for c in reference._cycles] == [c["fine_sampling"] for c in compiled._cycles]
+
+
+def test_two_sole_hull_equals_geometry_halfplanes_of_scipy_hull():
+    """Random pairs of soles: the compiled corners and half-planes equal mpcwalk.geometry's."""
+    from mpcwalk.com.velocity.sole_hull import two_sole_hull
+    from mpcwalk.errors import FootstepError
+    from mpcwalk.geometry import convex_hull, halfplanes, sole_rectangle
+
+    generator = np.random.default_rng(3)
+    for _ in range(200):
+        feet = np.column_stack([generator.uniform(-1, 1, 2), generator.uniform(-1, 1, 2),
+                                generator.uniform(-np.pi, np.pi, 2)])
+        length, width = generator.uniform(0.1, 0.3), generator.uniform(0.05, 0.15)
+        corners = np.vstack([sole_rectangle(*foot, length, width) for foot in feet])
+        normals, offsets = halfplanes(convex_hull(corners))
+        got_normals, got_offsets = two_sole_hull(feet, length, width)
+        assert np.abs(got_normals - normals).max() < 1e-12
+        assert np.abs(got_offsets - offsets).max() < 1e-12
+    with pytest.raises(FootstepError, match="degenerate"):
+        two_sole_hull(np.zeros((2, 3)), 1e-14, 1e-14)

@@ -32,10 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...geometry import convex_hull, halfplanes, rotation_2d
+from ...geometry import rotation_2d
 from ...params import WalkingParameters
 from ...steps.footsteps import Footstep, Side
 from ...steps.reference import quintic
+from .sole_hull import two_sole_hull
 
 
 class Phase(enum.Enum):
@@ -373,10 +374,8 @@ class HorizonPlan:
 
     def _hull(self, first: FootRef, second: FootRef) -> SupportRows:
         """The hull of two known soles (scipy's Qhull), made once per pair (the rows are cached)."""
-        corners = [Footstep(*foot.position, foot.yaw, foot.side).sole(self.params.foot_length,
-                                                                      self.params.foot_width)
-                   for foot in (first, second)]
-        normals, offsets = halfplanes(convex_hull(np.vstack(corners)))
+        feet = np.array([[*foot.position, foot.yaw] for foot in (first, second)])
+        normals, offsets = two_sole_hull(feet, self.params.foot_length, self.params.foot_width)
         return SupportRows(normals, offsets, np.zeros(self.slot_count))
 
     def _sole(self, foot: FootRef) -> SupportRows:
