@@ -82,8 +82,10 @@ class HeadingReference:
     ramp_samples: int = 0
     ramp_from: tuple[float, float] = (0.0, 0.0)
 
-    def at(self, samples: np.ndarray) -> np.ndarray:
-        """Headings [rad] at absolute ``samples``."""
+    def at(self, samples: np.ndarray | int) -> np.ndarray | float:
+        """Headings [rad] at absolute ``samples`` (a float for one ``int`` sample)."""
+        if isinstance(samples, int):  # the same arithmetic without numpy's per-call cost
+            return self.heading + self.rate * self.period * max(samples - self.origin, 0)
         elapsed = np.maximum(np.asarray(samples) - self.origin, 0)
         return self.heading + self.rate * self.period * elapsed
 

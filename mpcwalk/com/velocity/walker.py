@@ -41,6 +41,7 @@ import numpy as np
 from ...errors import CommandError, ParameterError
 from ...params import WalkingParameters, samples_in
 from ...steps.footsteps import Footstep, standing_feet
+from ..qp.kernels import rollout_fine
 from ..qp.params import QpParameters
 from ..qp.problem import prediction
 from ..qp.sampling import KeySampler
@@ -95,6 +96,8 @@ class VelocityWalker(WalkResults):
         self.double = params.samples("double_support_time")
         self.single = params.samples("single_support_time")
         self.pred = prediction(period, self.m, self.n, params.com_height, params.gravity)
+        self._fine_from_state = np.ascontiguousarray(self.pred.state_from_state[: self.m])
+        self._fine_from_jerk = np.ascontiguousarray(self.pred.state_from_input[: self.m, :, 0])
         sampling = QpParameters(period=qp.period, horizon_time=qp.horizon_time,
                                 points_per_period=qp.points_per_period,
                                 max_com_acceleration=qp.max_com_acceleration)
@@ -340,8 +343,9 @@ class VelocityWalker(WalkResults):
 
     def apply_cycle(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
         """Apply a cycle's first jerk for one MPC period and fix the footsteps whose swing begins."""
-        k, m, pred = self.sample, self.m, self.pred
-        fine = pred.state_from_state[:m] @ self.com_state + pred.state_from_input[:m, :, 0, None] * jerk
+        k, m = self.sample, self.m
+        fine = np.empty((m, 3, 2))
+        rollout_fine(self._fine_from_state, self._fine_from_jerk, self.com_state, jerk[None], fine)
         states = np.concatenate([self.com_state[None], fine[:-1]])
         self._states.append(states)
         self.history.extend(states[:, 0, :], self._current_reference,
