@@ -135,3 +135,21 @@ def test_two_sole_hull_equals_geometry_halfplanes_of_scipy_hull():
         assert np.abs(got_offsets - offsets).max() < 1e-12
     with pytest.raises(FootstepError, match="degenerate"):
         two_sole_hull(np.zeros((2, 3)), 1e-14, 1e-14)
+
+
+def test_kinematic_rows_kept_per_step_equal_fresh_ones_every_cycle():
+    """The kinematic rows kept on the region equal rows made afresh (a region without them)."""
+    from mpcwalk.com.velocity.problem import kinematic_rows
+
+    checked = 0
+
+    def compare(walker):
+        nonlocal checked
+        plan = walker.horizon()
+        kept, fresh = kinematic_rows(plan, walker.region), kinematic_rows(plan, dataclasses.replace(walker.region))
+        for a, b in zip(kept, fresh):
+            assert a.dtype == b.dtype and np.array_equal(a, b)
+        checked += len(kept[1]) > 0
+
+    walk(COMMANDS["mixed"], compiled=True, on_cycle=compare)
+    assert checked > 50

@@ -32,7 +32,7 @@ import numpy as np
 from ..qp.condensed import QpProblem
 from ..qp.problem import Prediction
 from ..qp.sampling import KeySampler
-from .horizon import KINDS, HorizonPlan, Phase
+from .horizon import KINDS, HorizonPlan, Phase, foot_key
 from .horizon_kernels import plan_centres, plan_zmp_rows
 from .kernels import assemble_cycle
 from .params import KinematicRegion, VelocityQpParameters
@@ -140,9 +140,40 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         zmp_steps, zmp_normals, zmp_offsets, zmp_weights = plan.zmp_rows(
             sample, steps, coefficients, limit, qp.zmp_margin)
         centre_constant, centre_weights = plan.cycle_centres(sample, m, n)[2:]
+    rest_weights, rest_position = np.zeros(n), np.zeros(2)
+    capture_normals, capture_offsets = np.zeros((0, 2)), np.zeros(0)
+    if stopping:
+        rest_weights, rest_position = rest_samples(plan, sample + m * np.arange(1, n + 1))
+        if rest_weights[-1]:
+            hull = plan.polygon(sample + fine)
+            capture_normals, capture_offsets = hull.normals, hull.offsets - qp.zmp_margin
+    return VelocityCycle(
+        sample, np.array(com_state, dtype=float), np.asarray(velocity_reference, dtype=float),
+        centre_constant, centre_weights, zmp_steps, zmp_normals, zmp_offsets, zmp_weights,
+        *kinematic_rows(plan, region), limit, plan.slot_count,
+        np.zeros((0, n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
+        np.zeros((0, n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
+        stopping,
+        np.zeros((0, n)) if window_headings is None else np.asarray(window_headings),
+        rest_weights, rest_position, capture_normals, capture_offsets)
+
+
+def kinematic_rows(plan: HorizonPlan, region: KinematicRegion) -> tuple[np.ndarray, ...]:
+    """``(normals, offsets, slot, previous)`` of the kinematic rows of the plan's variables.
+
+    Per variable footstep the region's half-planes turned to the world (``nu^T R(psi)^T``), a
+    known previous foot folded in; kept on the region by the feet (read-only): a step shares them.
+    """
+    feet = plan.feet
+    key = tuple((foot_key(feet[index]), foot_key(feet[index - 1]))
+                for index in range(len(feet) - plan.slot_count, len(feet)))
+    cache = region.__dict__.setdefault("_kinematic_rows", {})
+    cached = cache.get(key)
+    if cached is not None:
+        return cached
     kinematic = [[], [], [], []]
-    for index in range(len(plan.feet) - plan.slot_count, len(plan.feet)):  # the variables: the tail
-        foot, previous = plan.feet[index], plan.feet[index - 1]
+    for index in range(len(feet) - plan.slot_count, len(feet)):  # the variables: the tail
+        foot, previous = feet[index], feet[index - 1]
         local_normals, local_offsets = region.halfplanes(foot.side)
         cos, sin = math.cos(foot.yaw), math.sin(foot.yaw)  # displacement in the new foot's frame
         world = local_normals @ np.array([[cos, sin], [-sin, cos]])
@@ -152,29 +183,15 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         kinematic[1].append(local_offsets)
         kinematic[2].append(np.full(len(local_offsets), foot.slot))
         kinematic[3].append(np.full(len(local_offsets), -1 if previous.slot is None else previous.slot))
-    count = plan.slot_count
-    rest_weights, rest_position = np.zeros(n), np.zeros(2)
-    capture_normals, capture_offsets = np.zeros((0, 2)), np.zeros(0)
-    if stopping:
-        rest_weights, rest_position = rest_samples(plan, sample + m * np.arange(1, n + 1))
-        if rest_weights[-1]:
-            hull = plan.polygon(sample + fine)
-            capture_normals, capture_offsets = hull.normals, hull.offsets - qp.zmp_margin
-
-    def stack(items, shape):
-        return np.concatenate(items) if items else np.zeros(shape)
-
-    return VelocityCycle(
-        sample, np.array(com_state, dtype=float), np.asarray(velocity_reference, dtype=float),
-        centre_constant, centre_weights, zmp_steps, zmp_normals, zmp_offsets, zmp_weights,
-        stack(kinematic[0], (0, 2)),
-        stack(kinematic[1], (0,)), stack(kinematic[2], (0,)).astype(int),
-        stack(kinematic[3], (0,)).astype(int), limit, count,
-        np.zeros((0, n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
-        np.zeros((0, n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
-        stopping,
-        np.zeros((0, n)) if window_headings is None else np.asarray(window_headings),
-        rest_weights, rest_position, capture_normals, capture_offsets)
+    shapes, types = ((0, 2), (0,), (0,), (0,)), (float, float, int, int)
+    rows = tuple(np.concatenate(items).astype(kind) if items else np.zeros(shape, dtype=kind)
+                 for items, shape, kind in zip(kinematic, shapes, types))
+    for array in rows:
+        array.setflags(write=False)
+    if len(cache) >= 4096:
+        cache.clear()
+    cache[key] = rows
+    return rows
 
 
 def rest_samples(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
