@@ -151,5 +151,6 @@ def test_kinematic_rows_kept_per_step_equal_fresh_ones_every_cycle():
             assert a.dtype == b.dtype and np.array_equal(a, b)
         checked += len(kept[1]) > 0
 
-    walk(COMMANDS["mixed"], compiled=True, on_cycle=compare)
+    for name in ("mixed", "turning"):
+        walk(COMMANDS[name], compiled=True, on_cycle=compare)
     assert checked > 50
