@@ -146,7 +146,8 @@ def test_kinematic_rows_kept_per_step_equal_fresh_ones_every_cycle():
     def compare(walker):
         nonlocal checked
         plan = walker.horizon()
-        kept, fresh = kinematic_rows(plan, walker.region), kinematic_rows(plan, dataclasses.replace(walker.region))
+        kept = kinematic_rows(plan, walker.region)
+        fresh = kinematic_rows(plan, dataclasses.replace(walker.region))
         for a, b in zip(kept, fresh):
             assert a.dtype == b.dtype and np.array_equal(a, b)
         checked += len(kept[1]) > 0
@@ -154,3 +155,31 @@ def test_kinematic_rows_kept_per_step_equal_fresh_ones_every_cycle():
     for name in ("mixed", "turning"):
         walk(COMMANDS[name], compiled=True, on_cycle=compare)
     assert checked > 50
+
+
+def test_rest_samples_and_one_sample_polygon_equal_the_phases_every_cycle():
+    """Rest weights from the final double support's start, and ``polygon(sample)`` from
+    ``Timing.phase``, equal what ``Timing.phases`` and ``polygons`` give, every cycle of stops."""
+    from mpcwalk.com.velocity.horizon import KINDS, Phase
+    from mpcwalk.com.velocity.problem import rest_samples
+
+    final_phases = (KINDS.index(Phase.FINAL_DOUBLE), KINDS.index(Phase.FINAL))
+    checked = 0
+
+    def compare(walker):
+        nonlocal checked
+        plan = walker.horizon()
+        samples = walker.sample + np.arange(0, walker.m * walker.n + 1, 5)
+        for sample in samples.tolist():
+            one, many = plan.polygon(sample), plan.polygons(np.array([sample]))[0][0]
+            for field in ("normals", "offsets", "weights"):
+                assert np.array_equal(getattr(one, field), getattr(many, field))
+        if plan.timing.final is not None and plan.timing.start is not None:
+            weights, _ = rest_samples(plan, samples)
+            kinds = plan.timing.phases(samples)[0]
+            assert np.array_equal(weights, np.isin(kinds, final_phases).astype(float))
+            checked += int(weights.any())
+
+    for name in ("forward", "lateral"):
+        walk(COMMANDS[name], compiled=True, on_cycle=compare)
+    assert checked > 20

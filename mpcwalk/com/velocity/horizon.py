@@ -336,8 +336,7 @@ class HorizonPlan:
 
     def polygon(self, sample: int) -> SupportRows:
         """Support polygon rows at ``sample`` (not shrunk)."""
-        polygons, _ = self.polygons(np.array([sample]))
-        return polygons[0]
+        return self._polygon(*self.timing.phase(sample))
 
     def phase_polygon(self, kind: Phase, index: int, progress: float) -> SupportRows:
         """Support polygon rows of a phase (``progress``: of a blend), from the cache."""

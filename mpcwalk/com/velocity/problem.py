@@ -32,7 +32,7 @@ import numpy as np
 from ..qp.condensed import QpProblem
 from ..qp.problem import Prediction
 from ..qp.sampling import KeySampler
-from .horizon import KINDS, HorizonPlan, Phase, foot_key
+from .horizon import HorizonPlan, foot_key
 from .horizon_kernels import plan_centres, plan_zmp_rows
 from .kernels import assemble_cycle
 from .params import KinematicRegion, VelocityQpParameters
@@ -208,8 +208,7 @@ def rest_samples(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np
         return np.ones(len(samples)), 0.5 * (left.position + right.position)
     if timing.final is None:
         return weights, np.zeros(2)
-    kinds = timing.phases(np.asarray(samples))[0]
-    weights[(kinds == KINDS.index(Phase.FINAL_DOUBLE)) | (kinds == KINDS.index(Phase.FINAL))] = 1.0
+    weights[np.asarray(samples) >= timing.double_start(timing.final)] = 1.0  # the final phases
     last, previous = plan.feet[timing.final], plan.feet[timing.final - 1]
     return weights, 0.5 * (last.position + previous.position)
 
