@@ -34,6 +34,8 @@ def add_parser(commands) -> None:
     sim.add_argument("--replan-from", choices=("plan", "measured"), default="plan",
                      help="state the generator's law sees: its plan (with the CoM corrections) or the "
                           "measured CoM position and velocity (default %(default)s)")
+    sim.add_argument("--step-adjustment", action="store_true",
+                     help="move the coming landings by the measured capture point (sim/stepping.py)")
     sim.add_argument("--settle-time", type=float, help="time simulated after the walk [s] (1.0)")
     sim.add_argument("--out", type=Path, help="record of the simulation (.npz)")
     sim.add_argument("--summary-json", nargs="?", const="-", metavar="FILE",
@@ -70,7 +72,9 @@ def command_sim(args: argparse.Namespace) -> int:
     sim = SimulationParameters() if args.settle_time is None else \
         SimulationParameters(settle_time=args.settle_time)
     stabilizer = StabilizerParameters(kind=args.stabilizer) if args.stabilizer else None
-    control = ControlParameters.measured() if args.replan_from == "measured" else None
+    stepping = {"step_adjustment": True} if args.step_adjustment else {}
+    control = ControlParameters.measured(**stepping) if args.replan_from == "measured" else \
+        ControlParameters(**stepping)
     result = simulate(plan, params, robot=args.robot, generator=args.generator, open_loop=args.open_loop,
                       qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer, control=control,
                       progress=not args.no_progress, fit_to_robot=False)
@@ -96,6 +100,9 @@ def command_sim(args: argparse.Namespace) -> int:
               f"{summary['max_tilt_deg']:.1f} deg, final CoM error {summary['com_error_final'] * 100:.2f} cm "
               f"(max {summary['com_error_max'] * 100:.2f} cm), CoP margin min "
               f"{summary['cop_margin_min'] * 100:.2f} cm, real-time factor {summary['real_time_factor']:.2f}")
+        for move in summary.get("step_adjustments") or ():
+            print(f"t = {move['time']:.3f} s: landing {move['step_index']} moved by "
+                  f"({move['displacement'][0] * 100:+.1f}, {move['displacement'][1] * 100:+.1f}) cm")
         if summary.get("controller_failure"):
             print(f"controller failure: {summary['controller_failure']}", file=sys.stderr)
         for key in ("out", "plot", "html"):

@@ -14,7 +14,8 @@ from .result import SimulationResult
 def plot_simulation(result: SimulationResult, path: str | Path, title: str = "") -> Path:
     """Planned and measured CoM, planned ZMP and measured CoP, pushes shaded; support polygons.
 
-    Left: x and y against time. Right: a top view with the planned support polygons.
+    Left: x and y against time, the footstep moves of step adjustment as green lines. Right: a
+    top view with the support polygons walked (the moved ones included) and the moved landings.
 
     Args:
         result: The simulation.
@@ -40,6 +41,9 @@ def plot_simulation(result: SimulationResult, path: str | Path, title: str = "")
         for start, stop in _intervals(pushing):
             axis.axvspan(r.time[start], r.time[stop], color="tab:purple", alpha=0.25,
                          label="push" if start == _intervals(pushing)[0][0] else None)
+        for n, move in enumerate(r.summary.get("step_adjustments") or ()):
+            axis.axvline(move["time"], color="tab:green", lw=0.6, alpha=0.6,
+                         label="footstep moved" if n == 0 else None)
         if r.summary.get("fall_time") is not None:
             axis.axvline(r.summary["fall_time"], color="k", lw=1.0, ls=":", label="fall")
         axis.set_ylabel(f"{name} [m]")
@@ -56,6 +60,12 @@ def plot_simulation(result: SimulationResult, path: str | Path, title: str = "")
     top.plot(r.com_planned[:, 0], r.com_planned[:, 1], color="tab:blue", lw=1.4, label="planned CoM")
     top.plot(r.com_measured[:, 0], r.com_measured[:, 1], color="tab:orange", lw=1.4, ls="--",
              label="measured CoM")
+    moves = r.summary.get("step_adjustments") or ()
+    if moves:
+        last = {move["step_index"]: move["landing"] for move in moves}  # where each moved step went
+        landings = np.array(list(last.values()))
+        top.plot(landings[:, 0], landings[:, 1], "x", color="tab:green", ms=9, mew=2,
+                 label="moved landing")
     if pushing.any():
         at = np.flatnonzero(pushing)
         top.quiver(r.com_measured[at[0], 0], r.com_measured[at[0], 1], r.applied_force[at[0], 0],

@@ -31,12 +31,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import asdict, replace
 from typing import Any
 
 import numpy as np
 
 from .. import optional as _optional
+from ..body.kinematic_region import robot_kinematic_region
 from ..body.multibody import finite_difference_motion
 from ..body.robots import robot_description
 from ..body.wholebody import WholeBodyGenerator
@@ -58,6 +59,7 @@ from .recorder import Recorder
 from .result import SimulationResult
 from .setup import default_plan, robot_walking_parameters
 from .stabilizer import DcmStabilizer, StabilizerParameters
+from .stepping import StepAdjuster
 from .tracking import InverseDynamics, WholeBodyTracker
 
 #: QP back end of the loop when no QP settings are given (daqp with a persistent model: the
@@ -206,6 +208,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     cycles = count + int(round(sim.settle_time / period))
     last = count - 1
 
+    adjuster = None
     if open_loop:
         joints = body.solve(planned)
         plan_v, plan_a = finite_difference_motion(body.model, joints.q, period)
@@ -224,6 +227,10 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
         lag = TrackingLag(control.tracking_lag, period, com_target[:2])
         expected = lag.expected(com_target[:2], np.zeros(2))
         innovation = np.zeros((2, 2))
+        planned_dcm = planned.com_position[:, :2] + planned.com_velocity[:, :2] / omega
+        adjuster = StepAdjuster(reference, planned_dcm, omega, robot_kinematic_region(description.name),
+                                control.step_reach(params), control.step_lock_time) \
+            if control.step_adjustment else None
     inverse = InverseDynamics(body.model, (description.left_foot_frame, description.right_foot_frame))
     data.qpos[:] = model.qpos_from_configuration(q_command)
     mujoco.mj_forward(model.model, data)
@@ -266,6 +273,10 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             intended = predicted[:2] + offset  # CoM position and velocity meant for this sample
             measured = np.array([seen.com_in_world[:2], seen.com_velocity_in_world[:2]])
             error = measured - intended
+            if adjuster is not None:  # footsteps moved by the measured capture point (stepping.py)
+                moved = adjuster.update(k, reading.time, measured[0] + measured[1] / omega)
+                if moved is not None:
+                    reference = tracker.feet = moved
             if control.com_integral_time > 0.0:  # low-pass of the offset from command to real CoM
                 rate = min(1.0, period / control.com_integral_time)
                 if control.com_correction == "tracking":  # all between command and measurement
@@ -307,7 +318,10 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             rate = min(1.0, period / filter_time) if filter_time else 1.0
             a_command = a_command + rate * ((v_command - v_previous) / period - a_command)
             v_previous = v_command
-        shares = weight_shares(reference.support[kr], planned.zmp[kr], reference.left_foot[kr],
+        zmp_share = planned.zmp[kr]  # the plan's ZMP, moved with the footsteps
+        if adjuster is not None and adjuster.adjustments:
+            zmp_share = zmp_share + reference.zmp[kr] - adjuster.original_reference.zmp[kr]
+        shares = weight_shares(reference.support[kr], zmp_share, reference.left_foot[kr],
                                reference.right_foot[kr])
         feedforward = inverse(q_command, v_command, a_command, shares)
         t_ik = time.perf_counter()
@@ -327,6 +341,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
                      (t_split - t0, t_ik - t_split, t_end - t_ik, t_end - t0))
         q_command = q_next
     wall = time.perf_counter() - wall_start
+    recorder.reference = reference  # with the moved footsteps, if any
     if failure is not None and fall_time is None:
         fall_time = float(data.time)
     result = recorder.result(description.name, "open-loop" if open_loop else generator, fall_time,
@@ -336,6 +351,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     result.summary["generator_failures"] = len(failures)
     result.summary["generator_failure_first"] = failures[0] if failures else None
     result.summary["generator_softened"] = 0 if open_loop else loop_generator.softened
+    moves = [] if adjuster is None else adjuster.adjustments
+    result.summary["step_adjustments"] = [asdict(move) for move in moves]
     return result
 
 

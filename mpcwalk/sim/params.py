@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ParameterError
-from ..params import check_finite
+from ..params import WalkingParameters, check_finite
 
 
 def _positive(name: str, value: float, allow_zero: bool = False) -> None:
@@ -216,6 +216,12 @@ class ControlParameters:
             largest violation (:func:`mpcwalk.com.qp.soft.soft_cycle_jerks`: the hard solution
             whenever one exists, otherwise the least violation the cost allows); False: hold
             the last jerk.
+        step_adjustment: Move the coming landing (and the later supports with it) by the part
+            of the capture point's predicted deviation at touchdown that the ankle cannot take
+            (:mod:`mpcwalk.sim.stepping`).
+        step_zmp_margin: The ankle's ZMP may move up to the stance sole's edges less this
+            margin [m] before the step moves (:meth:`step_reach`).
+        step_lock_time: No move when the coming touchdown is nearer than this [s].
     """
 
     position_feedback: float = 0.0
@@ -230,6 +236,9 @@ class ControlParameters:
     innovation_filter_time: float = 0.0
     jerk_weight: float | None = None
     soft_fallback: bool = True
+    step_adjustment: bool = False
+    step_zmp_margin: float = 0.03
+    step_lock_time: float = 0.1
 
     def __post_init__(self) -> None:
         check_finite(self)
@@ -237,12 +246,17 @@ class ControlParameters:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ParameterError(name, getattr(self, name), "in [0, 1]")
         for name in ("com_integral_time", "feedforward_filter_time", "com_drift_time",
-                     "tracking_lag", "innovation_filter_time"):
+                     "tracking_lag", "innovation_filter_time", "step_zmp_margin", "step_lock_time"):
             _positive(name, getattr(self, name), allow_zero=True)
         if self.jerk_weight is not None and not (math.isfinite(self.jerk_weight) and self.jerk_weight > 0.0):
             raise ParameterError("jerk_weight", self.jerk_weight, "a finite number > 0, or None")
         if self.com_correction not in ("model", "tracking"):
             raise ParameterError("com_correction", self.com_correction, "model or tracking")
+
+    def step_reach(self, params: WalkingParameters) -> tuple[float, float]:
+        """Half sizes [m] of the ZMP offsets the ankle takes before a step moves (at least 0)."""
+        return (max(0.0, params.foot_length / 2 - self.step_zmp_margin),
+                max(0.0, params.foot_width / 2 - self.step_zmp_margin))
 
     @classmethod
     def measured(cls, **changes: float) -> ControlParameters:

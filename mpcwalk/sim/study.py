@@ -16,7 +16,8 @@ Models, that is, what a trial runs:
 - ``mujoco``: the robot walking in MuJoCo (:func:`mpcwalk.sim.loop.simulate`), pushed at the
   trunk, with the generators ``open-loop`` (the whole-body plan of preview control replayed),
   ``preview`` and ``qp`` (the default closed loop), and, when named, ``qp-measured`` and
-  ``preview-measured`` (the closed loop replanning from the measured state). A trial
+  ``preview-measured`` (the closed loop replanning from the measured state), ``qp-stepping``,
+  ``preview-stepping`` and ``qp-measured-stepping`` (the same loops with step adjustment). A trial
   is survived when the run ends upright; a closed-loop QP that has no solution after the push
   (:class:`~mpcwalk.errors.NoSolutionFound`) counts as a fall, and the table says how many
   trials ended that way.
@@ -44,8 +45,11 @@ from .sweep import run_sweep
 MODEL_GENERATORS = {"mujoco": ("open-loop", "preview", "qp"), "lipm": ("fixed-stance",)}
 
 #: Controllers a study runs when named (``--generators``) but not by default: the closed loops that
-#: replan from the measured state (:meth:`~mpcwalk.sim.params.ControlParameters.measured`).
-EXTRA_GENERATORS = {"mujoco": ("qp-measured", "preview-measured"), "lipm": ()}
+#: replan from the measured state (``-measured``, :meth:`~mpcwalk.sim.params.ControlParameters.measured`),
+#: and those that move their footsteps by the measured capture point (``-stepping``,
+#: :mod:`mpcwalk.sim.stepping`).
+EXTRA_GENERATORS = {"mujoco": ("qp-measured", "preview-measured", "qp-stepping", "preview-stepping",
+                               "qp-measured-stepping"), "lipm": ()}
 
 
 @dataclass(frozen=True)
@@ -178,8 +182,9 @@ def mujoco_survives(task: PushTask, params: WalkingParameters, steps: str, setti
     pushes = (Push(setting.time, force * setting.direction[0], force * setting.direction[1], duration),) \
         if force > 0.0 else ()
     open_loop = task.generator == "open-loop"
-    generator, _, replan = task.generator.partition("-")
-    control = ControlParameters.measured() if replan == "measured" else None
+    generator, *options = task.generator.split("-")
+    stepping = {"step_adjustment": True} if "stepping" in options else {}
+    control = ControlParameters.measured(**stepping) if "measured" in options else ControlParameters(**stepping)
     try:
         result = simulate(plan_from_steps(steps, params), params, robot=task.config.robot,
                           generator="preview" if open_loop else generator, open_loop=open_loop,

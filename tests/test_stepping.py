@@ -1,0 +1,169 @@
+"""mpcwalk.sim.stepping: step adjustment by the capture point, against hand computations and rollouts."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import minimize
+
+from mpcwalk.com.pipeline import plan_from_steps
+from mpcwalk.com.velocity.params import KinematicRegion
+from mpcwalk.errors import ParameterError
+from mpcwalk.geometry import signed_distance_inside
+from mpcwalk.params import WalkingParameters
+from mpcwalk.sim.stepping import (
+    StepAdjuster,
+    clamp_landing,
+    landing_move,
+    nearest_in_polygon,
+    retargeted_reference,
+    shifted_plan,
+    touchdown_dcm,
+)
+from mpcwalk.steps.footsteps import Footstep, Side
+from mpcwalk.steps.reference import zmp_reference
+from mpcwalk.steps.schedule import PhaseKind
+
+OMEGA = 3.0
+
+
+def _lipm_dcm(com, velocity, zmp, duration):
+    """Capture point after ``duration`` of c'' = w^2 (c - p), integrated numerically (scipy)."""
+    def rhs(_, y):
+        return [y[2], y[3], *(OMEGA**2 * (y[:2] - zmp))]
+
+    end = solve_ivp(rhs, (0.0, duration), [*com, *velocity], rtol=1e-11, atol=1e-12).y[:, -1]
+    return end[:2] + end[2:] / OMEGA
+
+
+def test_touchdown_dcm_hand_computed_and_against_a_rollout():
+    # xi = 0.1 m ahead of a ZMP at the origin, 0.5 s: 0.1 e^1.5 = 0.448169 m.
+    assert touchdown_dcm([0.1, 0.0], [0.0, 0.0], OMEGA, 0.5) == pytest.approx([0.448169, 0.0], abs=1e-6)
+    com, velocity, zmp = np.array([0.02, -0.01]), np.array([0.3, 0.1]), np.array([0.05, 0.02])
+    predicted = touchdown_dcm(com + velocity / OMEGA, zmp, OMEGA, 0.37)
+    assert predicted == pytest.approx(_lipm_dcm(com, velocity, zmp, 0.37), abs=1e-8)
+
+
+def test_landing_move_hand_computed():
+    # delta 0.1 m forward, T = 0.5 s: e = e^1.5 = 4.481689, u* = 0.1 e / (e - 1) = 0.128722 beyond the
+    # 0.05 m the ankle may take, the step takes (u* - 0.05) (e - 1) = 0.1 e - 0.05 (e - 1)
+    # = 0.448169 - 0.174084 = 0.274084 m.
+    move = landing_move([0.1, 0.0], (0.05, 0.03), 0.0, OMEGA, 0.5)
+    assert move == pytest.approx([0.274084, 0.0], abs=1e-6)
+    # Within the ankle's reach: no move.
+    assert landing_move([0.02, 0.01], (0.05, 0.03), 0.0, OMEGA, 0.5) == pytest.approx([0.0, 0.0])
+
+
+def test_landing_move_catches_the_capture_point_in_a_rollout():
+    """The plan's foot lands 0.25 m ahead of its ZMP; a pushed CoM (its capture point off by delta) with
+    the ZMP at the edge of the reach and the moved landing meets the plan's touchdown offset."""
+    reach, yaw, remaining = np.array([0.08, 0.04]), 0.4, 0.45
+    com, velocity = np.array([0.0, 0.0]), np.array([0.35, 0.05])
+    zmp_plan = np.array([-0.05, 0.0])
+    landing_plan = np.array([0.25, -0.2])
+    plan_offset = _lipm_dcm(com, velocity, zmp_plan, remaining) - landing_plan
+    pushed = velocity + np.array([0.30, 0.25])  # the push's velocity change
+    delta = (pushed - velocity) / OMEGA
+    move = landing_move(delta, reach, yaw, OMEGA, remaining)
+    c, s = math.cos(yaw), math.sin(yaw)
+    rotation = np.array([[c, -s], [s, c]])
+    wanted = rotation.T @ delta * math.exp(OMEGA * remaining) / math.expm1(OMEGA * remaining)
+    assert np.all(np.abs(wanted) > reach)  # beyond the ankle on both axes here
+    ankle = rotation @ np.clip(wanted, -reach, reach)
+    touchdown = _lipm_dcm(com, pushed, zmp_plan + ankle, remaining)
+    assert touchdown - (landing_plan + move) == pytest.approx(plan_offset, abs=1e-7)
+
+
+def test_nearest_in_polygon_against_scipy():
+    region = KinematicRegion().vertices(Side.LEFT)
+    rng = np.random.default_rng(3)
+    for point in rng.uniform(-0.6, 0.6, size=(20, 2)):
+        mine = nearest_in_polygon(point, region)
+        assert signed_distance_inside(mine, region) >= -1e-9
+        best = minimize(lambda q, p=point: np.sum((q - p) ** 2), region.mean(axis=0),
+                        constraints=[{"type": "ineq", "fun": lambda q: signed_distance_inside(q, region)}],
+                        method="SLSQP", options={"ftol": 1e-14})
+        assert np.linalg.norm(mine - point) == pytest.approx(np.linalg.norm(best.x - point), abs=1e-6)
+
+
+def test_clamp_landing_hand_computed():
+    region = KinematicRegion()  # left foot from a right stance: x in [-0.2, 0.3], y in [0.18, 0.4]
+    stance = Footstep(1.0, 0.0, 0.0, Side.RIGHT)
+    far = clamp_landing(Footstep(1.5, 0.1, 0.0, Side.LEFT), stance, region)
+    assert (far.x, far.y) == pytest.approx((1.3, 0.18))
+    crossing = clamp_landing(Footstep(1.1, -0.05, 0.0, Side.LEFT), stance, region)
+    assert (crossing.x, crossing.y) == pytest.approx((1.1, 0.18))  # no crossing
+    inside = Footstep(1.2, 0.2, 0.1, Side.LEFT)
+    assert clamp_landing(inside, stance, region) == inside
+    # A stance turned by 90 deg: the region turns with it (its x axis is the world's y).
+    turned = Footstep(0.0, 0.0, math.pi / 2, Side.RIGHT)
+    moved = clamp_landing(Footstep(0.0, 0.5, math.pi / 2, Side.LEFT), turned, region)
+    assert (moved.x, moved.y) == pytest.approx((-0.18, 0.3))
+
+
+@pytest.fixture(scope="module")
+def walk():
+    params = WalkingParameters()
+    plan = plan_from_steps("0 0.095 0  0.2 -0.19 0  0.2 0.19 0  0 -0.19 0", params)
+    return params, plan, zmp_reference(plan, params)
+
+
+def test_retargeted_swing_is_continuous_and_lands_on_the_moved_foot(walk):
+    params, plan, reference = walk
+    single = [p for p in reference.schedule.phases if p.kind is PhaseKind.SINGLE][1]
+    sample = single.start_sample + single.sample_count // 2
+    moved = retargeted_reference(reference, shifted_plan(plan, 2, (0.08, 0.03)), sample)
+    swing = moved.left_foot if single.support_side is Side.RIGHT else moved.right_foot
+    old = reference.left_foot if single.support_side is Side.RIGHT else reference.right_foot
+    assert np.array_equal(swing[:sample], old[:sample])
+    assert np.array_equal(moved.zmp[:sample], reference.zmp[:sample])
+    landing = plan.supports[2].position + [0.08, 0.03]
+    assert swing[single.end_sample - 1, :2] == pytest.approx(landing)
+    velocity_old = (old[sample] - old[sample - 1])[:2]
+    velocity_new = (swing[sample] - swing[sample - 1])[:2]
+    assert np.linalg.norm(velocity_new - velocity_old) < 1e-4  # 5 ms, quintic blend: tiny
+    assert swing[sample:single.end_sample, 2] == pytest.approx(old[sample:single.end_sample, 2])
+    on_landing = moved.schedule.phases[moved.phase_index[single.end_sample] + 1]
+    assert on_landing.kind is PhaseKind.SINGLE
+    assert on_landing.polygon.mean(axis=0) == pytest.approx(landing)  # the moved sole
+    later = moved.schedule.plan.supports[3].position - plan.supports[3].position
+    assert later == pytest.approx([0.08, 0.03])
+
+
+def test_adjuster_leaves_a_walk_on_its_plan_alone_and_moves_a_pushed_one(walk):
+    params, plan, reference = walk
+    omega = math.sqrt(params.gravity / params.com_height)
+    from mpcwalk.com.pipeline import generate
+
+    planned = generate(reference, params, "preview")
+    dcm = planned.com_position[:, :2] + planned.com_velocity[:, :2] / omega
+    adjuster = StepAdjuster(reference, dcm, omega, KinematicRegion(), (0.085, 0.04), 0.1)
+    for k in range(reference.sample_count):
+        assert adjuster.update(k, k * params.sampling_period, dcm[k]) is None
+    single = [p for p in reference.schedule.phases if p.kind is PhaseKind.SINGLE][1]
+    k = single.start_sample + 40
+    remaining = (single.end_sample - k) * params.sampling_period
+    pushed = dcm[k] + [0.08, 0.0]
+    new = adjuster.update(k, 1.0, pushed)
+    assert new is not None and adjuster.reference is new
+    expected = landing_move([0.08, 0.0], (0.085, 0.04), plan.supports[1].yaw, omega, remaining)
+    (move,) = adjuster.adjustments
+    assert move.step_index == 2 and move.sample == k
+    assert move.displacement == pytest.approx(expected)
+    assert new.schedule.plan.supports[2].position == pytest.approx(plan.supports[2].position + expected)
+
+
+def test_parameter_errors(walk):
+    from mpcwalk.sim import ControlParameters
+
+    _, plan, _ = walk
+    with pytest.raises(ParameterError, match="step_zmp_margin"):
+        ControlParameters(step_zmp_margin=-0.01)
+    with pytest.raises(ParameterError, match="step_lock_time"):
+        ControlParameters(step_lock_time=math.nan)
+    with pytest.raises(ParameterError, match="index"):
+        shifted_plan(plan, 0, (0.1, 0.0))
+    with pytest.raises(ParameterError, match="remaining"):
+        touchdown_dcm([0.0, 0.0], [0.0, 0.0], OMEGA, -0.1)
+    assert ControlParameters(step_zmp_margin=0.2).step_reach(WalkingParameters()) == (0.0, 0.0)
