@@ -94,7 +94,7 @@ def test_clamp_landing_hand_computed():
     assert (far.x, far.y) == pytest.approx((1.3, 0.18))
     crossing = clamp_landing(Footstep(1.1, -0.05, 0.0, Side.LEFT), stance, region)
     assert (crossing.x, crossing.y) == pytest.approx((1.1, 0.18))  # no crossing
-    inside = Footstep(1.2, 0.2, 0.1, Side.LEFT)
+    inside = Footstep(1.2, 0.25, 0.1, Side.LEFT)  # (0.224, 0.229) in its own frame
     assert clamp_landing(inside, stance, region) == inside
     # A stance turned by 90 deg: the region turns with it (its x axis is the world's y).
     turned = Footstep(0.0, 0.0, math.pi / 2, Side.RIGHT)
@@ -167,3 +167,90 @@ def test_parameter_errors(walk):
     with pytest.raises(ParameterError, match="remaining"):
         touchdown_dcm([0.0, 0.0], [0.0, 0.0], OMEGA, -0.1)
     assert ControlParameters(step_zmp_margin=0.2).step_reach(WalkingParameters()) == (0.0, 0.0)
+
+
+def test_clamp_landing_keeps_the_plans_own_step():
+    region = KinematicRegion()
+    stance = Footstep(0.0, 0.0, 0.0, Side.RIGHT)
+    planned = Footstep(0.35, 0.19, 0.0, Side.LEFT)  # 5 cm beyond the region's front edge
+    assert clamp_landing(planned, stance, region, planned) == planned
+    further = clamp_landing(Footstep(0.45, 0.19, 0.0, Side.LEFT), stance, region, planned)
+    assert (further.x, further.y) == pytest.approx((0.35, 0.19))  # the hull's vertex is the plan's step
+
+
+def _sole_centres(result, frame):
+    """``(K, 2)`` sole centre of the simulated robot (pinocchio forward kinematics of the record)."""
+    from mpcwalk.body.robots import load_model, robot_description
+    from mpcwalk.optional import pinocchio
+    from mpcwalk.sim.figure import simulated_joint_trajectory
+
+    pin = pinocchio()
+    model = load_model(robot_description(result.robot))
+    data, frame_id = model.createData(), model.getFrameId(frame)
+    centres = []
+    for q in simulated_joint_trajectory(result).q:
+        pin.framesForwardKinematics(model, data, q)
+        centres.append(data.oMf[frame_id].translation[:2].copy())
+    return np.array(centres)
+
+
+def test_a_push_the_fixed_footsteps_fall_on_is_survived_by_moving_the_landing():
+    """Study walk, 110 N forward for 0.1 s in the middle of the second single support (right stance):
+    the default QP loop falls with fixed footsteps; with step adjustment it stands, the left foot
+    lands further forward (its simulated sole, by forward kinematics, where the moved plan puts it),
+    and the CoP recomputed from the contact forces stays in the moved soles in contact, grown by
+    the landing error of those soles."""
+    pytest.importorskip("mujoco")
+    from mpcwalk.body.robots import robot_description
+    from mpcwalk.geometry import convex_hull
+    from mpcwalk.sim import ControlParameters, Disturbances, Push, SimulationParameters, simulate
+    from mpcwalk.sim.push_setting import study_steps
+    from mpcwalk.sim.setup import robot_walking_parameters
+
+    params = robot_walking_parameters(None, "hrp2like")
+    plan = plan_from_steps(study_steps(params.feet_spacing), params)
+    reference = zmp_reference(plan, params)
+    single = [p for p in reference.schedule.phases if p.kind is PhaseKind.SINGLE][1]
+    assert single.support_side is Side.RIGHT
+    push_time = (single.start_sample + single.sample_count // 2) * params.sampling_period
+    pushes = Disturbances(pushes=(Push(push_time, 110.0, 0.0, 0.1),))
+    settings = dict(disturbances=pushes, sim=SimulationParameters(settle_time=0.5), fit_to_robot=False)
+    fixed = simulate(plan, params, **settings)
+    assert not fixed.summary["upright"]
+    assert not fixed.summary["step_adjustments"]
+    moved = simulate(plan, params, control=ControlParameters(step_adjustment=True), **settings)
+    summary = moved.summary
+    assert summary["upright"], summary
+    first = summary["step_adjustments"][0]
+    assert first["step_index"] == 2 and first["time"] >= push_time
+    assert first["displacement"][0] > 0.0  # forward, with the push
+    description = robot_description("hrp2like")
+    length, width = description.foot_length, description.foot_width
+    right = _sole_centres(moved, description.right_foot_frame)
+    left = _sole_centres(moved, description.left_foot_frame)
+    touchdown = single.end_sample
+    landing = moved.left_foot[touchdown, :2]  # the moved plan's landing of that swing
+    assert landing[0] > plan.supports[2].x + 0.005
+    after = slice(touchdown + 20, touchdown + 100)  # on the landed foot, before the next swing
+    assert np.abs(left[after] - landing).max() < 0.02
+    errors = {"left": np.linalg.norm(left - moved.left_foot[:, :2], axis=1),
+              "right": np.linalg.norm(right - moved.right_foot[:, :2], axis=1)}
+    checked = 0
+    for k in range(10, moved.sample_count):
+        loaded = [(side, force) for side, force in (("left", moved.force_left[k, 2]),
+                                                    ("right", moved.force_right[k, 2])) if force > 5.0]
+        if not loaded:
+            continue
+        corners, cop, total, grow = [], np.zeros(2), 0.0, 0.0
+        for side, force in loaded:
+            pose = (moved.left_foot if side == "left" else moved.right_foot)[k]
+            c, s = np.cos(pose[5]), np.sin(pose[5])
+            corners += [pose[:2] + [c * dx - s * dy, s * dx + c * dy]
+                        for dx in (-length / 2, length / 2) for dy in (-width / 2, width / 2)]
+            cop += force * (moved.cop_left if side == "left" else moved.cop_right)[k]
+            total += force
+            grow = max(grow, errors[side][k])
+        margin = signed_distance_inside(cop / total, convex_hull(np.array(corners)))
+        assert margin > -grow - 1e-3, (moved.time[k], margin, grow)
+        checked += 1
+    assert checked > 0.9 * moved.sample_count

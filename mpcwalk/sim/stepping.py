@@ -40,7 +40,7 @@ import numpy as np
 
 from ..com.velocity.params import KinematicRegion
 from ..errors import ParameterError
-from ..geometry import halfplanes, rotation_2d
+from ..geometry import convex_hull, halfplanes, rotation_2d, signed_distance_inside
 from ..steps.footsteps import Footstep, FootstepPlan
 from ..steps.reference import ZmpReference, quintic, zmp_reference
 from ..steps.schedule import PhaseKind
@@ -94,11 +94,26 @@ def nearest_in_polygon(point: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     return best
 
 
-def clamp_landing(landing: Footstep, stance: Footstep, region: KinematicRegion) -> Footstep:
-    """``landing`` moved to the nearest point of the step region of its side, in the stance foot's frame."""
-    rotation = rotation_2d(stance.yaw)
+def clamp_landing(landing: Footstep, stance: Footstep, region: KinematicRegion,
+                  planned: Footstep | None = None) -> Footstep:
+    """``landing`` (itself if inside) or the nearest point of the step region of its side.
+
+    The region is expressed, as in :meth:`~mpcwalk.steps.footsteps.Footstep.in_frame_of` and the
+    velocity walk, in the frame of the new foot: the offset from the stance foot rotated by the
+    landing's heading. A ``planned`` landing outside the region (the plan's own step) widens it
+    to the convex hull of both, so that the plan's steps stay allowed.
+    """
+    rotation = rotation_2d(landing.yaw)
     local = rotation.T @ (landing.position - stance.position)
-    x, y = stance.position + rotation @ nearest_in_polygon(local, region.vertices(landing.side))
+    polygon = region.vertices(landing.side)
+    if planned is not None:
+        extra = rotation.T @ (planned.position - stance.position)
+        if signed_distance_inside(extra, polygon) < 0.0:
+            polygon = convex_hull(np.vstack([polygon, extra]))
+    nearest = nearest_in_polygon(local, polygon)
+    if nearest is local:
+        return landing
+    x, y = stance.position + rotation @ nearest
     return replace(landing, x=float(x), y=float(y))
 
 
@@ -185,9 +200,11 @@ class StepAdjuster:
     """
 
     def __init__(self, reference: ZmpReference, planned_dcm: np.ndarray, omega: float,
-                 region: KinematicRegion, reach: np.ndarray, lock_time: float, min_change: float = 0.01):
+                 region: KinematicRegion, reach: np.ndarray, lock_time: float, min_change: float = 0.01,
+                 horizon: float = math.inf):
         self.reference, self.planned_dcm, self.omega, self.region = reference, planned_dcm, omega, region
         self.reach, self.lock_time, self.min_change = np.asarray(reach, dtype=float), lock_time, min_change
+        self.horizon = horizon
         self.original_reference, self.original = reference, reference.schedule.plan
         self.adjustments: list[StepAdjustment] = []
 
@@ -217,10 +234,14 @@ class StepAdjuster:
         plan = self.reference.schedule.plan
         landing, stance = plan.supports[landing_index], plan.supports[landing_index - 1]
         moved_by = stance.position - self.original.supports[landing_index - 1].position
+        original = self.original.supports[landing_index]
+        planned_landing = replace(original, x=float(original.x + moved_by[0]), y=float(original.y + moved_by[1]))
         planned = self.planned_dcm[min(sample, len(self.planned_dcm) - 1)] + moved_by
-        wanted = self.original.supports[landing_index].position + moved_by + landing_move(
-            np.asarray(measured_dcm) - planned, self.reach, stance.yaw, self.omega, remaining)
-        moved = clamp_landing(replace(landing, x=float(wanted[0]), y=float(wanted[1])), stance, self.region)
+        move = landing_move(np.asarray(measured_dcm) - planned, self.reach, stance.yaw, self.omega,
+                            min(remaining, self.horizon))
+        wanted = planned_landing.position + move
+        moved = clamp_landing(replace(landing, x=float(wanted[0]), y=float(wanted[1])), stance, self.region,
+                              planned_landing)
         displacement = moved.position - landing.position
         if np.linalg.norm(displacement) < self.min_change:
             return None
