@@ -144,6 +144,11 @@ def test_study_config_rejects_bad_values():
 def test_measured_loops_only_when_named():
     assert "qp-measured" not in StudyConfig().compared_generators
     assert StudyConfig(generators=("qp", "qp-measured")).compared_generators == ("qp", "qp-measured")
+    assert not {"qp-stepping", "preview-stepping"} & set(StudyConfig().compared_generators)
+    named = ("qp-stepping", "preview-stepping", "qp-measured-stepping")
+    assert StudyConfig(generators=named).compared_generators == named
+    with pytest.raises(ParameterError, match="generators"):
+        StudyConfig(generators=("qp-stepping-measured",))
 
 
 def test_cli_json_csv_and_figure(tmp_path, capsys):

@@ -14,21 +14,24 @@ at touchdown (:func:`touchdown_dcm`). The landing is where the capture point mus
 plan lands its foot at some offset from its own touchdown capture point, and the adjusted
 landing keeps that offset from the predicted one: a capture point off the plan's by
 :math:`\delta` (both under the same ZMP, which cancels) arrives off by :math:`\delta e^{\omega T}`
-and the landing is moved by as much (:func:`landing_move`, beyond a tube that the sway of a
-nominal walk stays in). This is the step adjustment of Khadiv et al. 2016
+and the landing is moved by the part of it that the ankle cannot take by moving the ZMP inside
+the stance sole (:func:`landing_move`; the capture points it can take form a tube around the
+plan's, wide early in the swing and narrow at its end, that the sway of a nominal walk stays in).
+This is the step adjustment of Khadiv et al. 2016
 ("Step timing adjustment: a step toward generating robust gaits", Humanoids) and Jeong et al.
 2019 ("A robust walking controller based on online optimization of ankle, hip, and stepping
 strategies", T-RO) with the step time fixed and the offset solved in closed form instead of by a
 QP. The moved landing is clamped to the robot's kinematic step region relative to the stance foot
-(:class:`~mpcwalk.com.velocity.params.KinematicRegion`, whose lowest lateral offset keeps the
-feet apart: no crossing) by the nearest point of that polygon (:func:`clamp_landing`).
+(:class:`~mpcwalk.com.velocity.params.KinematicRegion`, in the new foot's frame, whose lowest
+lateral offset keeps the feet apart: no crossing) by the nearest point of that polygon
+(:func:`clamp_landing`).
 
 :class:`StepAdjuster` is what the closed loop (:mod:`mpcwalk.sim.loop`) calls every cycle: when the
 measured capture point leaves a tube around the plan's, the landing of the coming swing
 (and every later support, by the same displacement, so that the steps after it keep their
 lengths) is moved, the ZMP reference and the support polygons are rebuilt from it, and the swing
-foot is retargeted from its current commanded pose to the new landing over the remaining swing
-time (:func:`retargeted_reference`).
+foot is retargeted to the new landing over the remaining swing time, its position and velocity
+continuous (:func:`retargeted_reference`).
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ from ..steps.schedule import PhaseKind
 
 
 def touchdown_dcm(dcm: np.ndarray, zmp: np.ndarray, omega: float, remaining: float) -> np.ndarray:
-    r"""Capture point after ``remaining`` seconds with the ZMP held at ``zmp``: :math:`z + (\xi - z) e^{\omega T}`."""
+    r"""Capture point ``remaining`` seconds on, ZMP held at ``zmp``: :math:`z + (\xi - z) e^{\omega T}`."""
     if not remaining >= 0.0:
         raise ParameterError("remaining", remaining, "a time >= 0 [s]")
     zmp = np.asarray(zmp, dtype=float)
@@ -235,7 +238,8 @@ class StepAdjuster:
         landing, stance = plan.supports[landing_index], plan.supports[landing_index - 1]
         moved_by = stance.position - self.original.supports[landing_index - 1].position
         original = self.original.supports[landing_index]
-        planned_landing = replace(original, x=float(original.x + moved_by[0]), y=float(original.y + moved_by[1]))
+        planned_landing = replace(original, x=float(original.x + moved_by[0]),
+                                  y=float(original.y + moved_by[1]))
         planned = self.planned_dcm[min(sample, len(self.planned_dcm) - 1)] + moved_by
         move = landing_move(np.asarray(measured_dcm) - planned, self.reach, stance.yaw, self.omega,
                             min(remaining, self.horizon))

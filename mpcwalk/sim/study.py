@@ -184,7 +184,8 @@ def mujoco_survives(task: PushTask, params: WalkingParameters, steps: str, setti
     open_loop = task.generator == "open-loop"
     generator, *options = task.generator.split("-")
     stepping = {"step_adjustment": True} if "stepping" in options else {}
-    control = ControlParameters.measured(**stepping) if "measured" in options else ControlParameters(**stepping)
+    control = ControlParameters.measured(**stepping) if "measured" in options else \
+        ControlParameters(**stepping)
     try:
         result = simulate(plan_from_steps(steps, params), params, robot=task.config.robot,
                           generator="preview" if open_loop else generator, open_loop=open_loop,
