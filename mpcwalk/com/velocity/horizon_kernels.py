@@ -199,17 +199,30 @@ def plan_arrays(plan: HorizonPlan, sample: int) -> dict:
     """The feet of the plan's horizon from ``sample`` on as arrays, and its hull rows.
 
     Only the feet from the one before the support at ``sample`` (``base``) are taken, so that the
-    cost does not grow with the walk; the hulls come from the plan's polygon cache. Computed once
-    per plan.
+    cost does not grow with the walk. Kept in the plan's polygon cache under what they depend
+    on (the timing, ``base``, the feet from ``base - 1`` on), so that the cycles of a step share
+    them (read them only).
     """
     cached = plan.__dict__.get("_arrays")
-    if cached is not None and cached["sample"] == sample:
-        return cached
+    if cached is not None and cached[0] == sample:
+        return cached[1]
     feet, timing = plan.feet, plan.timing
     count = len(feet)
     base = min(max(0, timing.phase(sample)[1] - 1), count - 1)
     if timing.final is not None:
         base = min(base, timing.final - 1)
+    key = ("plan arrays", base, count, timing.double, timing.single, timing.start, timing.final,
+           *[foot_key(foot) for foot in feet[max(0, base - 1):]])
+    arrays = plan.polygon_cache.get(key)
+    if arrays is None:
+        arrays = plan.polygon_cache[key] = _feet_arrays(plan, base)
+    plan.__dict__["_arrays"] = (sample, arrays)
+    return arrays
+
+
+def _feet_arrays(plan: HorizonPlan, base: int) -> dict:
+    """:func:`plan_arrays` made afresh."""
+    feet, timing = plan.feet, plan.timing
     local = feet[base:]
     yaws = np.array([foot.yaw for foot in local], dtype=float)
     positions = np.full((len(local), 2), np.nan)
@@ -219,20 +232,16 @@ def plan_arrays(plan: HorizonPlan, sample: int) -> dict:
             positions[index] = foot.position
         else:
             slots[index] = foot.slot
-    hull_arrays = _hull_arrays(plan, base)
     left, right = plan.standing
     params = plan.params
-    arrays = {
-        "sample": sample,
+    return {
         "timing": (timing.double, timing.single, -1 if timing.start is None else timing.start,
-                   -1 if timing.final is None else timing.final, base, count),
+                   -1 if timing.final is None else timing.final, base, len(feet)),
         "yaws": yaws, "positions": positions, "slots": slots,
         "half": (params.foot_length / 2, params.foot_width / 2),
         "standing_centre": 0.5 * (left.position + right.position),
-        **hull_arrays,
+        **_hull_arrays(plan, base),
     }
-    plan.__dict__["_arrays"] = arrays
-    return arrays
 
 
 def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
