@@ -235,6 +235,19 @@ class VelocityWalker(WalkResults):
             self._known_steps, self._known_refs = steps, refs
         return list(refs)
 
+    def _stop_feet(self, count: int) -> tuple[bool, FootRef]:
+        """``(last support beside the one before, landing beside the last)``, made once per support."""
+        last, before = self.supports[count - 1], self.supports[count - 2] if count >= 2 else None
+        cached = self.__dict__.get("_stop_cache")
+        if cached is not None and cached[0] is last and cached[1] is before:
+            return cached[2], cached[3]
+        spacing = self.params.feet_spacing
+        beside = before is not None and side_by_side(last, before, spacing)
+        other = last.side.other
+        landing = FootRef.known(last.relative(0.0, other.sign * spacing, 0.0, other))
+        self._stop_cache = (last, before, beside, landing)
+        return beside, landing
+
     def horizon(self) -> HorizonPlan:
         """The supports of the current cycle's horizon."""
         self._update_start()
@@ -244,14 +257,12 @@ class VelocityWalker(WalkResults):
         stopping = (self.start is not None and self.command.is_zero and final is None
                     and not self.defer_stop)
         if stopping:
-            count, last = len(self.supports), self.supports[-1]
-            if (count >= 2 and side_by_side(last, self.supports[-2], self.params.feet_spacing)
-                    and k <= self.start + (count - 1) * step):
+            count = len(self.supports)
+            beside, landing = self._stop_feet(count)
+            if beside and k <= self.start + (count - 1) * step:
                 final = count - 1
             else:
-                other = last.side.other
-                feet.append(FootRef.known(last.relative(0.0, other.sign * self.params.feet_spacing,
-                                                        0.0, other)))
+                feet.append(landing)
                 final = count
         elif self.start is not None and final is None:
             timing = Timing(self.double, self.single, self.start, None)
