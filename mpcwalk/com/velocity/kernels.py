@@ -107,27 +107,26 @@ def assemble(jerk_hessian, alpha, beta, zmp_input, zmp_state,  # pragma: no cove
             xx[i] = forward * cos * cos + lateral * sin * sin
             xy[i] = (forward - lateral) * cos * sin
             yy[i] = forward * sin * sin + lateral * cos * cos
+        # M^T diag(.) M by rows of M (its zeros skipped: M is causal), the y-x block mirrored below.
+        for i in range(n):
+            fx = xx[i] * free[i, 0] + xy[i] * free[i, 1]
+            fy = xy[i] * free[i, 0] + yy[i] * free[i, 1]
+            for j in range(n):
+                mij = m_in[i, j]
+                if mij == 0.0:
+                    continue
+                gradient[j] += mij * fx
+                gradient[n + j] += mij * fy
+                ax, axy, ay = xx[i] * mij, xy[i] * mij, yy[i] * mij
+                for c in range(n):
+                    mic = m_in[i, c]
+                    hessian[j, c] += ax * mic
+                    hessian[j, n + c] += axy * mic
+                    hessian[n + j, n + c] += ay * mic
+    if mean_inputs.shape[0]:
         for j in range(n):
             for c in range(n):
-                hxx = 0.0
-                hxy = 0.0
-                hyy = 0.0
-                for i in range(n):
-                    product = m_in[i, j] * m_in[i, c]
-                    hxx += xx[i] * product
-                    hxy += xy[i] * product
-                    hyy += yy[i] * product
-                hessian[j, c] += hxx
-                hessian[j, n + c] += hxy
-                hessian[n + c, j] += hxy
-                hessian[n + j, n + c] += hyy
-            gx = 0.0
-            gy = 0.0
-            for i in range(n):
-                gx += m_in[i, j] * (xx[i] * free[i, 0] + xy[i] * free[i, 1])
-                gy += m_in[i, j] * (xy[i] * free[i, 0] + yy[i] * free[i, 1])
-            gradient[j] += gx
-            gradient[n + j] += gy
+                hessian[n + c, j] = hessian[j, n + c]
     # Rest term q/2 sum_i r_i ||c_i - c_rest||^2.
     if rest_weight != 0.0:
         for i in range(n):
