@@ -68,13 +68,13 @@ def default_walk(params: WalkingParameters | None = None):
 
 
 #: Sideways CoM velocity error [m/s] given at the start of every single support of the pushed walk.
-#: Issue 10 asked for 0.3 m/s. With the footsteps fixed no controller catches that: on the
-#: unpushed walk the capture point at a single support's start can move by at most about
-#: 0.25 m/s / omega either way and still be brought to rest by a ZMP inside the soles
+#: Issue 10 asked for 0.3 m/s. With the footsteps fixed no controller catches that: at each
+#: single support's start of the unpushed walk, a sideways CoM velocity error of at most about
+#: 0.25 m/s either way leaves a capture point that a ZMP inside the soles can still bring to rest
 #: (:func:`mpcwalk.com.viability.recoverable_velocity_errors`, the LIPM viability bound, which
-#: ignores the QP's finite horizon and acceleration bound; tests/test_viability.py computes it on
-#: this walk). The QP, with those limits, catches up to 0.2 m/s: 0.205 m/s already makes a
-#: cycle infeasible (DAQP_INFEASIBLE), towards the swing foot or outwards alike. So the walk
+#: ignores the QP's finite horizon and acceleration bound; tests/test_viability.py checks it on
+#: this walk). The QP, with those limits, catches 0.2 m/s at every single support; at 0.205 m/s
+#: a cycle is infeasible (DAQP_INFEASIBLE), towards the swing foot or outwards alike. So the walk
 #: uses 0.2 m/s, towards the swing foot.
 PUSH_SPEED = 0.2
 
