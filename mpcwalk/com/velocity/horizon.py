@@ -206,7 +206,7 @@ class HorizonPlan:
     Args:
         feet: Support feet ``s_0 .. s_J`` (known ones first, then variables).
         timing: Phase timing.
-        standing: ``(left, right)`` standing feet of the initial phase.
+        standing: ``(left, right)`` standing feet of the initial phase (footsteps or known FootRefs).
         params: Walking parameters (sole size).
         cache: Polygon rows by what they depend on (kind, blend progress, the feet, the number
             of footstep variables), shared from cycle to cycle by the walker; a fresh one if
@@ -217,7 +217,7 @@ class HorizonPlan:
                  params: WalkingParameters, cache: dict | None = None):
         self.feet, self.timing, self.params = feet, timing, params
         self.slot_count = next((i for i, foot in enumerate(reversed(feet)) if foot.slot is None), len(feet))
-        self.standing = tuple(FootRef.known(step) for step in standing)
+        self.standing = tuple(step if isinstance(step, FootRef) else FootRef.known(step) for step in standing)
         self._middle: FootRef | None = None
         self._cycle_centres: tuple | None = None
         self.polygon_cache: dict[tuple, SupportRows] = {} if cache is None else cache

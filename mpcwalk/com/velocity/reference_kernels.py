@@ -87,6 +87,10 @@ def references(now, m, n, lengths, com_position, heading, rate, origin, period, 
                 known[w, i, 1] = np.nan
 
 
+#: Window lengths in MPC periods by ``(windows, m)``, checked once.
+_LENGTHS: dict = {}
+
+
 def window_terms_compiled(windows: list[tuple[int, float, float]], now: int, m: int, n: int,
                           com_position: np.ndarray, heading: HeadingReference,
                           command: VelocityCommand, history: WalkHistory, walking: bool
@@ -102,10 +106,14 @@ def window_terms_compiled(windows: list[tuple[int, float, float]], now: int, m: 
     Raises:
         ValueError: If a window is not a whole number of MPC periods.
     """
-    lengths = np.array([window // m for window, _, _ in windows], dtype=np.int64)
-    for (window, _, _), length in zip(windows, lengths):
-        if length * m != window:
-            raise ValueError("a mean-velocity window must be a whole number of MPC periods")
+    key = (tuple(windows), m)
+    lengths = _LENGTHS.get(key)
+    if lengths is None:
+        lengths = np.array([window // m for window, _, _ in windows], dtype=np.int64)
+        for (window, _, _), length in zip(windows, lengths):
+            if length * m != window:
+                raise ValueError("a mean-velocity window must be a whole number of MPC periods")
+        _LENGTHS[key] = lengths
     count = len(windows)
     means, known = np.empty((count, n, 2)), np.empty((count, n, 2))
     headings, instant, current = np.empty((count, n)), np.empty((n, 2)), np.empty((m, 2))

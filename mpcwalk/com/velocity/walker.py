@@ -110,6 +110,7 @@ class VelocityWalker(WalkResults):
         self.builder = VelocityQp(self.pred, qp, self.windows)
         self.standing = standing or standing_feet(feet_spacing=params.feet_spacing)
         left, right = self.standing
+        self._standing_refs = (FootRef.known(left), FootRef.known(right))
         self.sample = 0
         self.com_state = np.zeros((3, 2))
         self.com_state[0] = 0.5 * (left.position + right.position)
@@ -275,7 +276,7 @@ class VelocityWalker(WalkResults):
                 feet.append(FootRef(previous.side.other, yaw, None, index - len(self.supports)))
                 index += 1
         timing = Timing(self.double, self.single, self.start, final)
-        plan = HorizonPlan(feet, timing, self.standing, self.params, self._polygons)
+        plan = HorizonPlan(feet, timing, self._standing_refs, self.params, self._polygons)
         return plan
 
     def describe(self, fine: bool = False) -> tuple[HorizonPlan, VelocityCycle]:
