@@ -2,7 +2,9 @@
 
 Usage: python benchmarks/bench_sim.py [--json] [--robot NAME] [--solver NAME]
 
-Prints, for the QP closed loop, preview closed loop and open loop: the real-time factor (simulated
+Prints, for the QP closed loop, preview closed loop and open loop (and the QP loop with step
+adjustment under the acceptance push, 100 N for 0.1 s mid single support, hrp2like only, its
+footstep moves timed in the generator's share): the real-time factor (simulated
 time / wall time of the loop) and the median and p99 per 5 ms cycle of the generator, the IK plus
 feedforward, the physics steps and the whole cycle. The offline plan, the model build and the
 IK's initial convergence are outside the timed loop.
@@ -48,6 +50,17 @@ def main() -> None:
         "preview closed loop": figures(simulate(robot=args.robot, generator="preview")),
         "open loop": figures(simulate(robot=args.robot, generator="qp", qp=qp, open_loop=True)),
     }
+    if args.robot == "hrp2like":
+        from mpcwalk.sim import Disturbances, Push, simulation_reference
+
+        reference = simulation_reference(None, None)
+        single = [p for p in reference.schedule.phases if p.kind.value == "single"][1]
+        middle = (single.start_sample + single.sample_count / 2) * reference.params.sampling_period
+        pushed = simulate(robot=args.robot, generator="qp", qp=qp,
+                          control=ControlParameters(step_adjustment=True),
+                          disturbances=Disturbances(pushes=(Push(middle, 0.0, 100.0, 0.1),)))
+        rows["qp, step adjustment, 100 N push"] = figures(pushed)
+        rows["qp, step adjustment, 100 N push"]["moves"] = len(pushed.summary["step_adjustments"])
     report = {"robot": args.robot, "cpus": os.cpu_count(), "cases": rows}
     if args.json:
         print(json.dumps(report, indent=1))

@@ -1,5 +1,9 @@
 """The README's step-adjustment table: python docs/sim_stepping.py (a few minutes).
 
+``python docs/sim_stepping.py figure`` writes docs/sim_stepping.png instead: the study walk pushed
+forward by 110 N for 0.1 s in the middle of its second single support, which the default QP loop
+falls on with fixed footsteps and survives with step adjustment (tests/test_stepping.py).
+
 Every acceptance case of the closed loop in four loops on the default ground (20 ms contact): the
 default loop and the one that replans from the measured state
 (:meth:`mpcwalk.sim.params.ControlParameters.measured`), each without and with step adjustment
@@ -10,6 +14,7 @@ and the number of footstep moves when there were any.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from sim_cases import acceptance_setting
 
@@ -21,10 +26,33 @@ def cell(result) -> str:
     s = result.summary
     text = f"falls at {s['fall_time']:.2f} s" if not s["upright"] else f"{s['com_error_final'] * 1e3:.1f} mm"
     moves = len(s.get("step_adjustments") or ())
+    if moves and s["upright"]:
+        text += f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan)"
     return f"{text}, {moves} moves" if moves else text
 
 
+def figure() -> None:
+    from mpcwalk.com.pipeline import plan_from_steps
+    from mpcwalk.sim import Disturbances, Push
+    from mpcwalk.sim.figure import plot_simulation
+    from mpcwalk.sim.push_setting import study_steps
+    from mpcwalk.steps.reference import zmp_reference
+
+    params = robot_walking_parameters(None, "hrp2like")
+    plan = plan_from_steps(study_steps(params.feet_spacing), params)
+    single = [p for p in zmp_reference(plan, params).schedule.phases if p.kind.value == "single"][1]
+    push = Push((single.start_sample + single.sample_count // 2) * params.sampling_period, 110.0, 0.0, 0.1)
+    for control in (ControlParameters(), ControlParameters(step_adjustment=True)):
+        result = simulate(plan, params, control=control, disturbances=Disturbances(pushes=(push,)),
+                          fit_to_robot=False)
+        print(control.step_adjustment, cell(result), flush=True)
+    plot_simulation(result, Path(__file__).resolve().parent / "sim_stepping.png")
+
+
 def main() -> None:
+    if sys.argv[1:] == ["figure"]:
+        figure()
+        return
     middle, push, straight, heavy = acceptance_setting()
     cases = {
         "default walk, QP": dict(generator="qp"),

@@ -198,8 +198,8 @@ def test_a_push_the_fixed_footsteps_fall_on_is_survived_by_moving_the_landing():
     """Study walk, 110 N forward for 0.1 s in the middle of the second single support (right stance):
     the default QP loop falls with fixed footsteps; with step adjustment it stands, the left foot
     lands further forward (its simulated sole, by forward kinematics, where the moved plan puts it),
-    and the CoP recomputed from the contact forces stays in the moved soles in contact, grown by
-    the landing error of those soles."""
+    the CoP recomputed from the contact forces stays in the moved soles in contact, grown by the
+    landing error of those soles, and the CoM ends within 1 cm of the moved plan's end."""
     pytest.importorskip("mujoco")
     from mpcwalk.body.robots import robot_description
     from mpcwalk.geometry import convex_hull
@@ -254,3 +254,11 @@ def test_a_push_the_fixed_footsteps_fall_on_is_survived_by_moving_the_landing():
         assert margin > -grow - 1e-3, (moved.time[k], margin, grow)
         checked += 1
     assert checked > 0.9 * moved.sample_count
+    # The summary's final CoM error to the moved plan: the offline plan's final CoM shifted by the
+    # move of the final feet's midpoint (recomputed here from the recorded feet and the plan).
+    final_left, final_right = plan.final_feet()
+    shift = 0.5 * (moved.left_foot[-1, :2] + moved.right_foot[-1, :2]
+                   - final_left.position - final_right.position)
+    expected = np.linalg.norm(moved.com_measured[-1, :2] - moved.com_planned[-1, :2] - shift)
+    assert summary["com_error_final_moved"] == pytest.approx(expected, abs=1e-9)
+    assert expected < 0.01 < summary["com_error_final"]  # on the moved plan, off the offline one

@@ -35,6 +35,9 @@ def plot_simulation(result: SimulationResult, path: str | Path, title: str = "")
         axis.plot(r.time, r.zmp_planned[:, axis_index], color="0.6", lw=1.0, label="planned ZMP")
         axis.plot(r.time, r.cop_measured[:, axis_index], color="tab:red", lw=0.7, alpha=0.8,
                   label="measured CoP (contact forces)")
+        if r.summary.get("step_adjustments"):
+            axis.plot(r.time, r.zmp_commanded[:, axis_index], color="tab:green", lw=0.9,
+                      label="commanded ZMP (moved footsteps)")
         axis.plot(r.time, r.com_planned[:, axis_index], color="tab:blue", lw=1.4, label="planned CoM")
         axis.plot(r.time, r.com_measured[:, axis_index], color="tab:orange", lw=1.4, ls="--",
                   label="measured CoM")

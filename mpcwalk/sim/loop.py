@@ -353,6 +353,10 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     result.summary["generator_softened"] = 0 if open_loop else loop_generator.softened
     moves = [] if adjuster is None else adjuster.adjustments
     result.summary["step_adjustments"] = [asdict(move) for move in moves]
+    if moves:  # the final CoM error to the moved plan's end (its final feet's midpoint shift)
+        shift = reference.zmp[-1] - adjuster.original_reference.zmp[-1]
+        result.summary["com_error_final_moved"] = float(np.linalg.norm(
+            result.com_measured[-1, :2] - planned.com_position[-1, :2] - shift))
     return result
 
 
