@@ -28,7 +28,7 @@ def cell(result) -> str:
     moves = len(s.get("step_adjustments") or ())
     if moves and s["upright"]:
         text += f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan)"
-    return f"{text}, {moves} moves" if moves else text
+    return f"{text}, {moves} move{'s' if moves > 1 else ''}" if moves else text
 
 
 def figure() -> None:
