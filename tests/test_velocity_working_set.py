@@ -187,3 +187,32 @@ def test_walker_records_working_set_statuses():
     walker = walk(COMMANDS["forward"], compiled=True)
     statuses = {c["status"] for c in walker._cycles}
     assert statuses <= {UNCONSTRAINED, "DAQP_SOLVED"} and "DAQP_SOLVED" in statuses
+
+
+def test_every_back_end_still_walks_the_walk():
+    """proxsuite (a whole walk and its stop) and casadi (its first 12 cycles) as the walker's back
+    end give the default's footsteps and jerks; each records its own statuses."""
+    from mpcwalk.com.velocity.params import VelocityQpParameters
+
+    def run(solver, cycles=None):
+        walker = VelocityWalker(qp=VelocityQpParameters(solver=solver))
+        walker.set_velocity(0.2, 0.05, 0.1)
+        while walker.sample < 1300 and (cycles is None or len(walker._cycles) < cycles):
+            if walker.sample >= 800 and not walker.command.is_zero:
+                walker.set_velocity(0.0, 0.0, 0.0)
+            walker.advance()
+        return walker
+
+    default = run("daqp")
+    assert default.final is not None
+    for solver, cycles, statuses in (("proxsuite", None, {"PROXQP_SOLVED"}), ("casadi", 12, None)):
+        other = run(solver, cycles)
+        count = len(other._cycles)
+        jerks, reference = np.concatenate(other._jerks), np.concatenate(default._jerks[:count])
+        assert np.abs(jerks - reference).max() < 1e-6 * np.abs(reference).max()
+        assert len(other.supports) <= len(default.supports)
+        for a, b in zip(other.supports, default.supports):
+            assert abs(a.x - b.x) < 1e-6 and abs(a.y - b.y) < 1e-6 and a.side is b.side
+        recorded = {c["status"] for c in other._cycles}
+        assert recorded == statuses if statuses else all(s.startswith("CASADI_") for s in recorded)
+    assert {c["status"] for c in default._cycles} == {UNCONSTRAINED, "DAQP_SOLVED"}
