@@ -282,6 +282,20 @@ def test_tracking_lag_step_response():
         TrackingLag(-1.0, period, np.zeros(2))
 
 
+def test_drift_integral_clips_each_error():
+    """Hand computed: T / tau = 0.005 / 2 = 0.0025; errors (0.004, -0.03) m clipped to 1 cm."""
+    from mpcwalk.sim.observer import drift_step
+    from mpcwalk.sim.params import ControlParameters
+
+    drift = drift_step(np.array([0.001, 0.0]), np.array([0.004, -0.03]), 0.005, 2.0, 0.01)
+    np.testing.assert_allclose(drift, [0.001 + 0.0025 * 0.004, -0.0025 * 0.01], rtol=1e-12)
+    free = drift_step(np.zeros(2), np.array([0.004, -0.03]), 0.005, 2.0, None)
+    np.testing.assert_allclose(free, [0.0025 * 0.004, -0.0025 * 0.03], rtol=1e-12)
+    assert ControlParameters().com_drift_limit == 0.01
+    with pytest.raises(ParameterError, match="com_drift_limit"):
+        ControlParameters(com_drift_limit=0.0)
+
+
 @pytest.mark.parametrize("generator", ["qp", "preview"])
 def test_loop_generator_is_not_fooled_by_a_steady_measurement_offset(generator):
     """Gain 1 on a measurement offset from the command by a constant: the law brings the observed

@@ -53,7 +53,7 @@ from ..steps.footsteps import FootstepPlan
 from ..steps.reference import zmp_reference
 from .measurement import DelayedMeasurements, measure
 from .model import build_model, mujoco_module
-from .observer import TrackingLag
+from .observer import TrackingLag, drift_step
 from .params import ControlParameters, Disturbances, SimulationParameters
 from .recorder import Recorder
 from .result import SimulationResult
@@ -286,7 +286,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
                     error_now = measured[0] - pin.centerOfMass(body.model, pin_data, q_measured)[:2]
                 correction += rate * (error_now - correction)
             if control.com_drift_time > 0.0:  # slow integral of what is left (compliance, slip)
-                drift += (period / control.com_drift_time) * error[0]
+                drift = drift_step(drift, error[0], period, control.com_drift_time, control.com_drift_limit)
             # The innovation: what the commands do not explain (Smith's predictor). The expectation
             # follows the generator's command without the corrections, which act on what they
             # remove from it.

@@ -61,3 +61,29 @@ class TrackingLag:
         else:
             velocity = np.asarray(command_velocity, dtype=float)
         return np.array([self.position.copy(), velocity])
+
+
+def drift_step(drift: np.ndarray, error: np.ndarray, period: float, time_constant: float,
+               limit: float | None) -> np.ndarray:
+    r"""One cycle of the loop's drift integral: :math:`d + (T / \tau_d)\, \mathrm{clip}(e, -l, l)`.
+
+    The drift integral (:attr:`~mpcwalk.sim.params.ControlParameters.com_drift_time`) removes a
+    slow offset of the measured CoM from the intended one (contact compliance, slip) that the
+    model-error correction leaves. Each cycle's error :math:`e` enters it clipped per axis to
+    ``limit`` :math:`l` (None: unclipped), a conditional-integration anti-windup (Åström and
+    Hägglund, "Advanced PID control", 2006, section 3.5): a push displaces the measured CoM by
+    centimetres for a second, and integrated unclipped that displacement became a command
+    offset of the same order, against the recovery: the robot then rocked on its soles and fell
+    after pushes it survives with the error clipped (README, "Step adjustment").
+
+    Args:
+        drift: ``(2,)`` the integral [m].
+        error: ``(2,)`` measured minus intended CoM [m].
+        period: Control period :math:`T` [s].
+        time_constant: :math:`\tau_d` [s] (> 0).
+        limit: :math:`l` [m], or None.
+    """
+    error = np.asarray(error, dtype=float)
+    if limit is not None:
+        error = np.clip(error, -limit, limit)
+    return np.asarray(drift, dtype=float) + (period / time_constant) * error

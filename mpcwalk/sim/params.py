@@ -203,6 +203,9 @@ class ControlParameters:
             the push's own displacement, which it then fights).
         com_drift_time: Time constant of a slow integral of the measured CoM's error to the
             intended one, on top of the correction [s] (0: off).
+        com_drift_limit: Each cycle's error enters that integral clipped per axis to this [m]
+            (anti-windup, :func:`mpcwalk.sim.observer.drift_step`; None: unclipped, the loop
+            before 1 cm became the default).
         replan_every_cycle: Solve the QP every control cycle; otherwise once per MPC period
             (its jerk held in between), as the QP is designed.
         tracking_lag: Time constant :math:`\tau` of the first-order lag from commanded to measured
@@ -232,6 +235,7 @@ class ControlParameters:
     replan_every_cycle: bool = False
     com_correction: str = "model"
     com_drift_time: float = 2.0
+    com_drift_limit: float | None = 0.01
     tracking_lag: float = 0.0
     innovation_filter_time: float = 0.0
     jerk_weight: float | None = None
@@ -250,6 +254,8 @@ class ControlParameters:
             _positive(name, getattr(self, name), allow_zero=True)
         if self.jerk_weight is not None and not (math.isfinite(self.jerk_weight) and self.jerk_weight > 0.0):
             raise ParameterError("jerk_weight", self.jerk_weight, "a finite number > 0, or None")
+        if self.com_drift_limit is not None and not self.com_drift_limit > 0.0:
+            raise ParameterError("com_drift_limit", self.com_drift_limit, "a finite number > 0 [m], or None")
         if self.com_correction not in ("model", "tracking"):
             raise ParameterError("com_correction", self.com_correction, "model or tracking")
 
