@@ -245,7 +245,7 @@ def test_other_robots_stand(robot):
 def test_talos_walks_the_default_walk():
     walk = simulate(robot="talos", generator="qp")
     assert walk.summary["upright"], walk.summary
-    assert walk.summary["com_error_final"] < 0.05  # 4 cm measured: the 1 cm goal is hrp2like's
+    assert walk.summary["com_error_final"] < 0.01  # 4.1 mm (39.7 mm before the drift integral was clipped)
 
 
 def test_lateral_push_mid_single_support_survived_by_the_qp():
