@@ -1,6 +1,7 @@
 """Velocity walk cycle times: one ``VelocityWalker.advance()`` per 0.1 s MPC period.
 
-Usage: python benchmarks/bench_velocity.py [--passes P] [--json] [--long MINUTES]
+Usage: python benchmarks/bench_velocity.py [--passes P] [--json] [--long MINUTES [--window S]
+[--history-seconds S]]
 
 Three walks (forward 0.25 m/s, lateral 0.1 m/s, turning 0.2 m/s at 0.2 rad/s), each 6 s at the
 command then 3 s at zero (a stop), ``P`` passes each (3 by default), garbage collector off,
@@ -12,7 +13,12 @@ Only the public ``VelocityWalker`` API is used, so the same script times any ver
 
 ``--long MINUTES`` walks forward at 0.2 m/s turning at 0.05 rad/s for that long instead and
 prints the cycle median over the 50 s after the first minute and over the walk's last 50 s, with
-the supports walked: whether a cycle's cost grows with the length of the walk.
+the supports walked: whether a cycle's cost grows with the length of the walk. It also prints,
+every ``--window`` simulated seconds (120 by default), the cycle median and p99 of that window
+and the process's resident memory then (``/proc/self/statm``, else ``resource.getrusage``'s
+peak), garbage collector on (a long-running controller's setting). ``--history-seconds S``
+walks with ``VelocityWalker(history_seconds=S)`` (records of the last ``S`` seconds only, caches
+bounded); without it the walker keeps every record (its default).
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import argparse
 import gc
 import json
 import os
+import resource
 import time
 
 import numpy as np
@@ -51,21 +58,46 @@ def one_pass(command) -> np.ndarray:
     return np.array(times)
 
 
-def long_walk(minutes: float) -> dict:
-    """Cycle medians [us] early and late in a walk of ``minutes``, and the supports walked."""
-    walker = VelocityWalker()
+def resident_mb() -> float:
+    """Resident memory of this process [MB] (``/proc/self/statm``; peak RSS where it is absent)."""
+    try:
+        with open("/proc/self/statm") as statm:
+            return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+    except OSError:
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+
+
+def long_walk(minutes: float, window_s: float = 120.0, history_seconds: float | None = None) -> dict:
+    """Cycle medians [us] early and late in a walk of ``minutes``, per window with the RSS."""
+    walker = (VelocityWalker() if history_seconds is None
+              else VelocityWalker(history_seconds=history_seconds))
     walker.set_velocity(0.2, 0.0, 0.05)
     cycles = round(minutes * 60.0 / walker.qp.period)
     window = round(50.0 / walker.qp.period)
+    per_window = max(1, round(window_s / walker.qp.period))
     times = np.zeros(cycles)
+    windows = []
+    load_start, rss_start = os.getloadavg(), 0.0
     for index in range(cycles):
         start = time.perf_counter()
         walker.advance()
         times[index] = time.perf_counter() - start
+        if index == 0:  # the compiled kernels loaded
+            rss_start = resident_mb()
+        if (index + 1) % per_window == 0 or index + 1 == cycles:
+            chunk = times[len(windows) * per_window: index + 1]
+            windows.append({"end_s": round((index + 1) * walker.qp.period, 3),
+                            "median_us": float(np.median(chunk) * 1e6),
+                            "p99_us": float(np.percentile(chunk, 99) * 1e6),
+                            "rss_mb": round(resident_mb(), 2)})
     early = times[round(60.0 / walker.qp.period):][:window]
-    return {"minutes": minutes, "supports": len(walker.supports),
+    return {"minutes": minutes, "history_seconds": history_seconds,
+            "supports": getattr(walker, "support_count", len(walker.supports)),
             "median_after_1_min_us": float(np.median(early) * 1e6),
-            "median_last_50_s_us": float(np.median(times[-window:]) * 1e6)}
+            "median_last_50_s_us": float(np.median(times[-window:]) * 1e6),
+            "rss_start_mb": round(rss_start, 2), "rss_end_mb": round(resident_mb(), 2),
+            "load_average_start": [round(v, 2) for v in load_start],
+            "load_average_end": [round(v, 2) for v in os.getloadavg()], "windows": windows}
 
 
 def main() -> None:
@@ -73,13 +105,24 @@ def main() -> None:
     parser.add_argument("--passes", type=int, default=3)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--long", type=float, metavar="MINUTES")
+    parser.add_argument("--window", type=float, default=120.0, metavar="SECONDS")
+    parser.add_argument("--history-seconds", type=float, metavar="SECONDS")
     args = parser.parse_args()
     if args.long:
-        result = long_walk(args.long)
-        print(json.dumps(result, indent=2) if args.json else
-              f"{result['minutes']:g} min, {result['supports']} supports: cycle median "
+        result = long_walk(args.long, args.window, args.history_seconds)
+        if args.json:
+            print(json.dumps(result, indent=2))
+            return
+        print(f"load average {result['load_average_start']} -> {result['load_average_end']}, "
+              f"history_seconds {result['history_seconds']}")
+        for row in result["windows"]:
+            print(f"  to {row['end_s']:7.1f} s: median {row['median_us']:6.1f} us, "
+                  f"p99 {row['p99_us']:7.1f} us, RSS {row['rss_mb']:7.1f} MB")
+        print(f"{result['minutes']:g} min, {result['supports']} supports: cycle median "
               f"{result['median_after_1_min_us']:.1f} us after the first minute, "
-              f"{result['median_last_50_s_us']:.1f} us over the last 50 s")
+              f"{result['median_last_50_s_us']:.1f} us over the last 50 s; RSS "
+              f"{result['rss_start_mb']:.1f} MB after the first cycle -> "
+              f"{result['rss_end_mb']:.1f} MB")
         return
     one_pass(WALKS["forward"])  # imports, compiled kernels
     results = {"load_average_start": [round(v, 2) for v in os.getloadavg()]}

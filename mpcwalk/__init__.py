@@ -24,6 +24,7 @@ from .com.qp.params import QpParameters
 from .com.velocity import (
     KinematicRegion,
     VelocityCommand,
+    VelocityCycleRecord,
     VelocityQpParameters,
     VelocitySchedule,
     VelocityWalker,
@@ -118,6 +119,7 @@ __all__ = [
     "VelocityClampedWarning",
     "VelocityCommand",
     "VelocityCommandError",
+    "VelocityCycleRecord",
     "VelocityQpParameters",
     "VelocitySchedule",
     "VelocityWalker",

@@ -138,7 +138,7 @@ def test_two_sole_hull_equals_geometry_halfplanes_of_scipy_hull():
 
 
 def test_kinematic_rows_kept_per_step_equal_fresh_ones_every_cycle():
-    """The kinematic rows kept on the region equal rows made afresh (a region without them)."""
+    """The kinematic rows kept in the walker's cache equal rows made afresh (an empty cache)."""
     from mpcwalk.com.velocity.problem import kinematic_rows
 
     checked = 0
@@ -146,8 +146,8 @@ def test_kinematic_rows_kept_per_step_equal_fresh_ones_every_cycle():
     def compare(walker):
         nonlocal checked
         plan = walker.horizon()
-        kept = kinematic_rows(plan, walker.region)
-        fresh = kinematic_rows(plan, dataclasses.replace(walker.region))
+        kept = kinematic_rows(plan, walker.region, plan.polygon_cache)  # the walker's cache
+        fresh = kinematic_rows(plan, dataclasses.replace(walker.region), {})
         for a, b in zip(kept, fresh):
             assert a.dtype == b.dtype and np.array_equal(a, b)
         checked += len(kept[1]) > 0

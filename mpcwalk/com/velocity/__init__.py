@@ -9,10 +9,12 @@
 - :mod:`~mpcwalk.com.velocity.whitening`: the QP in whitened variables, for every back end;
 - :mod:`~mpcwalk.com.velocity.solvers`: daqp, proxsuite and an independent casadi formulation;
 - :mod:`~mpcwalk.com.velocity.fallback`: a cycle's attempts (finer key samples, a deferred stop);
+- :mod:`~mpcwalk.com.velocity.bounded`: what a walker keeps (all, or the last seconds);
 - :mod:`~mpcwalk.com.velocity.walker`: :class:`VelocityWalker`, cycle by cycle;
 - :mod:`~mpcwalk.com.velocity.run`: :func:`walk_velocity` over a schedule.
 """
 
+from .bounded import VelocityCycleRecord
 from .command import VelocitySchedule, allowed_command, parse_velocity_schedule
 from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
 from .run import walk_velocity
@@ -21,6 +23,7 @@ from .walker import VelocityWalker
 __all__ = [
     "KinematicRegion",
     "VelocityCommand",
+    "VelocityCycleRecord",
     "VelocityQpParameters",
     "VelocitySchedule",
     "VelocityWalker",

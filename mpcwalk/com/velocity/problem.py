@@ -150,7 +150,7 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
     return VelocityCycle(
         sample, np.array(com_state, dtype=float), np.asarray(velocity_reference, dtype=float),
         centre_constant, centre_weights, zmp_steps, zmp_normals, zmp_offsets, zmp_weights,
-        *kinematic_rows(plan, region), limit, plan.slot_count,
+        *kinematic_rows(plan, region, plan.polygon_cache), limit, plan.slot_count,
         np.zeros((0, n, 2)) if mean_velocity_reference is None else np.asarray(mean_velocity_reference),
         np.zeros((0, n, 2)) if window_start_positions is None else np.asarray(window_start_positions),
         stopping,
@@ -158,16 +158,17 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         rest_weights, rest_position, capture_normals, capture_offsets)
 
 
-def kinematic_rows(plan: HorizonPlan, region: KinematicRegion) -> tuple[np.ndarray, ...]:
+def kinematic_rows(plan: HorizonPlan, region: KinematicRegion, cache: dict | None = None) -> tuple:
     """``(normals, offsets, slot, previous)`` of the kinematic rows of the plan's variables.
 
     Per variable footstep the region's half-planes turned to the world (``nu^T R(psi)^T``), a
-    known previous foot folded in; kept on the region by the feet (read-only): a step shares them.
+    known previous foot folded in; kept by the feet (read-only) in ``cache`` (one region's: the
+    walker's polygon cache), or on the region if None: a step shares them.
     """
     feet = plan.feet
-    key = tuple((foot_key(feet[index]), foot_key(feet[index - 1]))
-                for index in range(len(feet) - plan.slot_count, len(feet)))
-    cache = region.__dict__.setdefault("_kinematic_rows", {})
+    key = ("kinematic", *[(foot_key(feet[index]), foot_key(feet[index - 1]))
+                          for index in range(len(feet) - plan.slot_count, len(feet))])
+    cache = region.__dict__.setdefault("_kinematic_rows", {}) if cache is None else cache
     cached = cache.get(key)
     if cached is not None:
         return cached

@@ -25,11 +25,26 @@ from .params import VelocityCommand
 class WalkHistory:
     """The samples walked: CoM position, velocity reference and heading reference of each.
 
-    Stored in numpy arrays grown by doubling (amortised constant time per sample).
+    Stored in numpy arrays indexed by ``sample - offset``. With ``keep=None`` every sample is
+    kept (``offset`` stays 0) and the arrays grow by doubling (amortised constant time per
+    sample). With ``keep`` set, the arrays hold at most ``2 keep`` samples (plus one cycle's):
+    when full, the last ``keep`` are moved to the front and ``offset`` advances, so memory is
+    bounded and a sample costs amortised constant time. A cycle reads at most the samples of
+    its longest mean-velocity window back (:func:`window_terms`), so a ``keep`` of at least that
+    gives the same references as keeping everything; the walk's first sample (read while a
+    window still starts before it) is read only while ``offset`` is 0.
+
+    Args:
+        capacity: Initial capacity [samples].
+        keep: Samples to keep at least (None: all).
     """
 
-    def __init__(self, capacity: int = 1024):
-        self.count = 0
+    def __init__(self, capacity: int = 1024, keep: int | None = None):
+        self.count = 0  # samples walked (the next sample's index)
+        self.offset = 0  # the first sample held
+        self.keep = keep
+        if keep is not None:
+            capacity = max(capacity, 2 * keep)
         self.positions = np.zeros((capacity, 2))
         self.references = np.zeros((capacity, 2))
         self.headings = np.zeros(capacity)
@@ -37,25 +52,33 @@ class WalkHistory:
     def copy(self) -> WalkHistory:
         """An independent copy."""
         other = WalkHistory(1)
-        other.count = self.count
+        other.count, other.offset, other.keep = self.count, self.offset, self.keep
         other.positions, other.references = self.positions.copy(), self.references.copy()
         other.headings = self.headings.copy()
         return other
 
     def extend(self, positions: np.ndarray, references: np.ndarray, headings: np.ndarray) -> None:
         """Append ``(m, 2)`` positions [m], ``(m, 2)`` references [m/s], ``(m,)`` headings [rad]."""
-        count, added = self.count, len(positions)
-        if count + added > len(self.headings):
-            size = 2 * (count + added)
-            for name in ("positions", "references", "headings"):
-                old = getattr(self, name)
-                new = np.zeros((size, *old.shape[1:]))
-                new[:count] = old[:count]
-                setattr(self, name, new)
-        self.positions[count: count + added] = positions
-        self.references[count: count + added] = references
-        self.headings[count: count + added] = headings
-        self.count = count + added
+        held, added = self.count - self.offset, len(positions)
+        if held + added > len(self.headings):
+            if self.keep is not None and held > self.keep:  # slide: keep the last ``keep``
+                drop = held - self.keep
+                for name in ("positions", "references", "headings"):
+                    array = getattr(self, name)
+                    array[: self.keep] = array[drop: held]
+                self.offset += drop
+                held = self.keep
+            if held + added > len(self.headings):
+                size = 2 * (held + added)
+                for name in ("positions", "references", "headings"):
+                    old = getattr(self, name)
+                    new = np.zeros((size, *old.shape[1:]))
+                    new[:held] = old[:held]
+                    setattr(self, name, new)
+        self.positions[held: held + added] = positions
+        self.references[held: held + added] = references
+        self.headings[held: held + added] = headings
+        self.count += added
 
 
 @dataclass(frozen=True)
@@ -109,7 +132,7 @@ def instant_reference(samples: np.ndarray, now: int, heading: HeadingReference,
     reference = np.zeros((len(samples), 2))
     past = (samples >= 0) & (samples < now)
     if past.any():
-        reference[past] = history.references[samples[past]]
+        reference[past] = history.references[samples[past] - history.offset]
     if walking:
         future = samples >= heading.origin
         angle = heading.at(samples[future])
@@ -150,7 +173,7 @@ def window_terms(windows: list[tuple[int, float, float]], now: int, m: int, n: i
         middles = ends - window // 2
         angle = heading.at(middles)
         past = (middles >= 0) & (middles < now)
-        angle[past] = history.headings[middles[past]]
+        angle[past] = history.headings[middles[past] - history.offset]
         if history.count:
             angle[middles < 0] = history.headings[0]
         headings.append(angle)
@@ -158,7 +181,8 @@ def window_terms(windows: list[tuple[int, float, float]], now: int, m: int, n: i
         positions = np.full((n, 2), np.nan)
         positions[starts == now] = com_position
         before = starts < now
-        positions[before] = (history.positions[np.maximum(starts[before], 0)] if history.count
+        positions[before] = (history.positions[np.maximum(starts[before], 0) - history.offset]
+                             if history.count
                              else com_position)
         known.append(positions)
     return np.array(means), np.array(known), np.array(headings), reference[1 - low:]

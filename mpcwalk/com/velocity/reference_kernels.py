@@ -17,13 +17,13 @@ from .reference import HeadingReference, WalkHistory
 
 @njit(cache=True, nogil=True)
 def _reference_at(sample, now, heading, rate, origin, period, ramp_start, ramp_samples,  # pragma: no cover
-                  from_x, from_y, command_x, command_y, past_references, walking, out):
+                  from_x, from_y, command_x, command_y, past_references, offset, walking, out):
     """``out[:] =`` the velocity reference [m/s] at one absolute sample (world frame)."""
     out[0] = 0.0
     out[1] = 0.0
     if 0 <= sample < now:
-        out[0] = past_references[sample, 0]
-        out[1] = past_references[sample, 1]
+        out[0] = past_references[sample - offset, 0]
+        out[1] = past_references[sample - offset, 1]
     if walking and sample >= origin:
         angle = heading + rate * period * max(sample - origin, 0)
         progress = 1.0
@@ -39,22 +39,26 @@ def _reference_at(sample, now, heading, rate, origin, period, ramp_start, ramp_s
 @njit(cache=True, nogil=True)
 def references(now, m, n, lengths, com_position, heading, rate, origin, period,  # pragma: no cover
                ramp_start, ramp_samples, from_x, from_y, command_x, command_y,
-               past_positions, past_references, past_headings, count, walking,
+               past_positions, past_references, past_headings, count, offset, walking,
                means, known, headings, instant, current):
-    """Fill the outputs of :func:`window_terms_compiled` (``lengths``: windows in MPC periods)."""
+    """Fill the outputs of :func:`window_terms_compiled` (``lengths``: windows in MPC periods).
+
+    The past arrays hold samples ``offset ..`` (:class:`~.reference.WalkHistory`).
+    """
     low = 1
     for length in lengths:
         low = min(low, 1 - length)
     grid = np.empty((n + 1 - low, 2))
     for j in range(low, n + 1):
         _reference_at(now + m * j, now, heading, rate, origin, period, ramp_start, ramp_samples,
-                      from_x, from_y, command_x, command_y, past_references, walking, grid[j - low])
+                      from_x, from_y, command_x, command_y, past_references, offset, walking,
+                      grid[j - low])
     for i in range(n):
         instant[i, 0] = grid[i + 1 - low, 0]
         instant[i, 1] = grid[i + 1 - low, 1]
     for s in range(m):
         _reference_at(now + s, now, heading, rate, origin, period, ramp_start, ramp_samples,
-                      from_x, from_y, command_x, command_y, past_references, walking, current[s])
+                      from_x, from_y, command_x, command_y, past_references, offset, walking, current[s])
     for w in range(lengths.shape[0]):
         length = lengths[w]
         window = length * m
@@ -70,7 +74,7 @@ def references(now, m, n, lengths, com_position, heading, rate, origin, period, 
             end = now + m * row
             middle = end - window // 2
             if 0 <= middle < now:
-                headings[w, i] = past_headings[middle]
+                headings[w, i] = past_headings[middle - offset]
             elif middle < 0 and count > 0:
                 headings[w, i] = past_headings[0]
             else:
@@ -80,8 +84,8 @@ def references(now, m, n, lengths, com_position, heading, rate, origin, period, 
                 known[w, i, 0] = com_position[0]
                 known[w, i, 1] = com_position[1]
             elif start < now:
-                known[w, i, 0] = past_positions[max(start, 0), 0]
-                known[w, i, 1] = past_positions[max(start, 0), 1]
+                known[w, i, 0] = past_positions[max(start, 0) - offset, 0]
+                known[w, i, 1] = past_positions[max(start, 0) - offset, 1]
             else:
                 known[w, i, 0] = np.nan
                 known[w, i, 1] = np.nan
@@ -122,6 +126,6 @@ def window_terms_compiled(windows: list[tuple[int, float, float]], now: int, m: 
                float(heading.rate), int(heading.origin), float(heading.period),
                int(heading.ramp_start), int(heading.ramp_samples), float(from_x), float(from_y),
                float(command.vx), float(command.vy), history.positions, history.references,
-               history.headings, int(history.count), bool(walking),
+               history.headings, int(history.count), int(history.offset), bool(walking),
                means, known, headings, instant, current)
     return means, known, headings, instant, current

@@ -2,7 +2,7 @@
 
 :class:`WalkResults` is the results half of :class:`~mpcwalk.com.velocity.walker.VelocityWalker`
 (a mixin: it reads the walker's ``standing``, ``supports``, ``sample``, ``start``, ``final``,
-``params``, ``qp`` and records). :meth:`WalkResults.trajectory` gives the usual
+``params``, ``qp``, ``history_seconds`` and records). :meth:`WalkResults.trajectory` gives the usual
 :class:`~mpcwalk.trajectory.WalkTrajectory` (feet and support labels from
 :func:`~mpcwalk.steps.reference.zmp_reference` of the chosen :attr:`~WalkResults.plan`, so whole
 body, plots and the simulator take it unchanged; its ZMP reference is the centring reference the
@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ...errors import CommandError
+from ...errors import CommandError, MpcwalkError
 from ...params import WalkingParameters
 from ...steps.footsteps import FootstepPlan
 from ...steps.reference import ZmpReference, zmp_reference
@@ -25,11 +25,23 @@ from .diagnostics import cycle_diagnostics
 
 
 class WalkResults:
-    """The results of a :class:`~mpcwalk.com.velocity.walker.VelocityWalker` (mixin)."""
+    """The results of a :class:`~mpcwalk.com.velocity.walker.VelocityWalker` (mixin).
+
+    They need the whole walk: with ``history_seconds`` set they raise
+    :class:`~mpcwalk.errors.MpcwalkError` (the walker's ``records`` hold the last seconds).
+    """
+
+    def _whole_walk(self, what: str) -> None:
+        if self.history_seconds is not None:
+            raise MpcwalkError(f"{what} needs the whole walk, and this VelocityWalker keeps the last "
+                               f"history_seconds = {self.history_seconds:g} s only: read "
+                               "walker.records, collect on_cycle's records, or walk with "
+                               "history_seconds=None")
 
     @property
     def plan(self) -> FootstepPlan:
         """The footsteps chosen so far (the standing left foot alone before the walk starts)."""
+        self._whole_walk("the plan")
         left, right = self.standing
         return FootstepPlan(left, right, tuple(self.supports) or (left,))
 
@@ -43,6 +55,7 @@ class WalkResults:
         Raises:
             CommandError: Before the first cycle.
         """
+        self._whole_walk("reference_parameters()")
         count, period = self.sample, self.params.sampling_period
         if count == 0:
             raise CommandError("trajectory", "no cycle has run yet: call advance() first")
@@ -80,6 +93,7 @@ class WalkResults:
         ``statuses``, ``iterations``, ``active_rows``, ``rows``, ``footstep_variables`` and
         ``commands``, and the settings.
         """
+        self._whole_walk("trajectory()")
         reference = self.reference()
         diagnostics = cycle_diagnostics(self._cycles, self.qp, self.m)
         diagnostics["plan"] = self.plan

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -45,6 +46,7 @@ from ..qp.kernels import rollout_fine
 from ..qp.params import QpParameters
 from ..qp.problem import prediction
 from ..qp.sampling import KeySampler
+from .bounded import Recording, StepCache, VelocityCycleRecord
 from .command import allowed_command
 from .fallback import FINE_POINTS, side_by_side, solve_cycle
 from .horizon import FootRef, HorizonPlan, Timing
@@ -57,7 +59,7 @@ from .solvers import VelocitySolution, solve_casadi, solve_daqp, solve_daqp_work
 from .working_set import WorkingSet
 
 
-class VelocityWalker(WalkResults):
+class VelocityWalker(Recording, WalkResults):
     """Walks after a velocity command; the QP places the footsteps.
 
     Args:
@@ -66,6 +68,11 @@ class VelocityWalker(WalkResults):
         qp: QP settings (weights, period, horizon, solver, command policy).
         region: Kinematic region of the footsteps (:class:`KinematicRegion` default).
         standing: ``(left, right)`` standing feet (side by side at the origin by default).
+        history_seconds: Keep the last ``history_seconds`` of records only, and forget the
+            supports walked (bounded memory, :mod:`~mpcwalk.com.velocity.bounded`); None (the
+            default) keeps the whole walk, for :meth:`trajectory` and :attr:`plan`.
+        on_cycle: Called with every cycle's
+            :class:`~mpcwalk.com.velocity.bounded.VelocityCycleRecord`, after it is recorded.
 
     Raises:
         ParameterError: If a phase time is not a whole number of MPC periods, or the region
@@ -76,7 +83,9 @@ class VelocityWalker(WalkResults):
 
     def __init__(self, params: WalkingParameters | None = None, qp: VelocityQpParameters | None = None,
                  region: KinematicRegion | None = None,
-                 standing: tuple[Footstep, Footstep] | None = None):
+                 standing: tuple[Footstep, Footstep] | None = None,
+                 history_seconds: float | None = None,
+                 on_cycle: Callable[[VelocityCycleRecord], None] | None = None):
         self.params = params = params or velocity_walking_parameters()
         self.qp = qp = qp or VelocityQpParameters()
         self.region = region = region or KinematicRegion()
@@ -119,11 +128,13 @@ class VelocityWalker(WalkResults):
         self.start: int | None = None
         self.supports: list[Footstep] = []
         self.final: int | None = None
+        self.history_seconds, self.on_cycle = history_seconds, on_cycle
+        self.cycle_count = self.forgotten = self.streamed = 0  # cycles, supports forgotten, recorded
         self.reset_records()
-        self.history = WalkHistory()  # CoM position, velocity and heading reference per sample
+        self.history = WalkHistory(keep=None if history_seconds is None else 2 * step + self.m)
         self.defer_stop = False  # this cycle plans a step in place instead of the stop
         self._ramp: tuple[tuple[float, float], int | None] = ((0.0, 0.0), None)  # from, start
-        self._polygons: dict = {}  # polygon rows shared by the cycles' horizons
+        self._polygons = StepCache()  # polygon, hull and kinematic rows shared by the cycles
         self.working = WorkingSet()  # the daqp working subset's buffers and warm start
         self._known_steps: list[Footstep] = []  # the supports whose FootRef is made ...
         self._known_refs: list[FootRef] = []  # ... and those FootRefs (_known_feet)
@@ -315,7 +326,7 @@ class VelocityWalker(WalkResults):
         """
         solver = solver or self.qp.solver
         start = time.perf_counter()
-        index = len(self._cycles)
+        index = self.cycle_count
         if solver == "casadi":
             solution = solve_casadi(cycle, self.pred, self.qp, self.windows, index=index)
             return replace(solution, build_time=solution.build_time + described)
@@ -340,7 +351,7 @@ class VelocityWalker(WalkResults):
             started = time.perf_counter()
             plan, cycle, solution, jerk, footsteps, fine, deferred = solve_cycle(self)
             self.apply_cycle(plan, jerk, footsteps)
-            self._cycles.append({
+            self.record_cycle({
                 "cycle_time": time.perf_counter() - started,
                 "build_time": solution.build_time, "solve_time": solution.solve_time,
                 "status": solution.status, "iterations": solution.iterations,
@@ -349,22 +360,17 @@ class VelocityWalker(WalkResults):
                 "fine_sampling": fine,
                 "command": (self.command.vx, self.command.vy, self.command.wz)})
 
-    def reset_records(self) -> None:
-        """Start empty per-sample and per-cycle records (a probe copy's, :mod:`.stopping`)."""
-        self._states, self._jerks, self._centres, self._cycles = [], [], [], []
-
     def apply_cycle(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
         """Apply a cycle's first jerk for one MPC period and fix the footsteps whose swing begins."""
         k, m = self.sample, self.m
         fine = np.empty((m, 3, 2))
         rollout_fine(self._fine_from_state, self._fine_from_jerk, self.com_state, jerk[None], fine)
         states = np.concatenate([self.com_state[None], fine[:-1]])
-        self._states.append(states)
         self.history.extend(states[:, 0, :], self._current_reference,
                             self._heading_reference().at(np.arange(k, k + m)))
-        self._jerks.append(np.repeat(jerk[None], m, axis=0))
         constant, weights = plan.cycle_centres(k, m, self.n)[:2]
-        self._centres.extend(constant + weights @ footsteps if weights.shape[1] else constant)
+        centres = constant + weights @ footsteps if weights.shape[1] else constant
+        count = len(self.supports)
         timing = plan.timing
         if plan.timing.final is not None and self.final is None:
             final = timing.final
@@ -379,9 +385,13 @@ class VelocityWalker(WalkResults):
             if foot.slot is not None and timing.swing_start(index) < k + m:
                 x, y = footsteps[foot.slot]
                 self.supports.append(Footstep(float(x), float(y), foot.yaw, foot.side))
+        self.record_samples(k, states, jerk, centres)
+        if len(self.supports) > count:
+            self._polygons.new_step()
         self.heading = self._heading_at(k + m)
         self.com_state = fine[-1]
         self.sample = k + m
+        self.forget_walked()
 
     def advance_to(self, time_s: float) -> None:
         """Run cycles until the walk reaches ``time_s`` [s]."""
