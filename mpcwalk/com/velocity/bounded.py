@@ -33,6 +33,7 @@ import numpy as np
 
 from ...errors import ParameterError
 from ...steps.footsteps import Footstep
+from .horizon import FootRef
 
 #: Supports kept before the current one when old ones are forgotten (a cycle reads two).
 KEEP_SUPPORTS = 4
@@ -175,7 +176,8 @@ class Recording:
     """The records half of :class:`~mpcwalk.com.velocity.walker.VelocityWalker` (a mixin).
 
     Reads the walker's ``history_seconds``, ``on_cycle``, ``m``, ``params``, ``supports``,
-    ``start``, ``final``, ``sample`` and its caches.
+    ``start``, ``final``, ``sample`` and its caches; gives the known feet of a cycle's plan
+    from its window on (every cycle's cost is then independent of the walk's length).
     """
 
     def reset_records(self) -> None:
@@ -211,6 +213,37 @@ class Recording:
             self.on_cycle(VelocityCycleRecord(
                 first, states, np.repeat(jerk[None], len(states), axis=0), np.asarray(centres),
                 footsteps, count - len(footsteps), diagnostics))
+
+    def _known_feet(self, first: int) -> list[FootRef]:
+        """``FootRef.known`` of the supports from ``first`` on, each made once: a new list.
+
+        Supports are only appended (or replaced wholesale), so the FootRefs made for them are
+        kept and extended in place when they grow, and made again when their last support is
+        not the walker's any more (a copy that walked on extended them with its own). A cycle
+        copies only the plan's window (:meth:`plan_window`), not the walk's every support.
+        """
+        steps, refs, supports = self._known_steps, self._known_refs, self.supports
+        count = len(steps)
+        if count > len(supports) or (count and supports[count - 1] is not steps[-1]):
+            steps, refs, count = [], [], 0
+            self._known_steps, self._known_refs = steps, refs
+        if count < len(supports):
+            added = supports[count:]
+            steps.extend(added)
+            refs.extend(FootRef.known(step) for step in added)
+        return refs[first:]
+
+    def plan_window(self) -> int:
+        """Index of the first support in the cycle's plan: the horizon reads two before the current.
+
+        :data:`KEEP_SUPPORTS` before the current support are kept, the window moving by
+        :data:`FORGET_CHUNK` supports; the plan's timing counts steps from it, so that every phase
+        falls on the same sample.
+        """
+        if self.start is None or self.sample < self.start:
+            return 0
+        current = min((self.sample - self.start) // (self.double + self.single), len(self.supports) - 1)
+        return max(0, current - KEEP_SUPPORTS) // FORGET_CHUNK * FORGET_CHUNK
 
     @property
     def support_count(self) -> int:

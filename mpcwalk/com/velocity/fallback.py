@@ -45,9 +45,10 @@ def commits_stop(walker: Any, plan: HorizonPlan) -> bool:
     timing, end = plan.timing, walker.sample + walker.m
     if timing.final is None or walker.final is not None:
         return False
-    if timing.final == len(walker.supports):
+    known = len(walker.supports) - plan.first  # the plan counts supports from plan.first
+    if timing.final == known:
         return timing.swing_start(timing.final) < end
-    return timing.final == len(walker.supports) - 1 and timing.double_start(timing.final) < end
+    return timing.final == known - 1 and timing.double_start(timing.final) < end
 
 
 def _attempt(walker: Any, fine: bool, probe: bool):

@@ -211,11 +211,13 @@ class HorizonPlan:
         cache: Polygon rows by what they depend on (kind, blend progress, the feet, the number
             of footstep variables), shared from cycle to cycle by the walker; a fresh one if
             None. It is emptied beyond 4096 entries.
+        first: Walk index of ``feet[0]``: a plan may hold only the walk's last supports, its
+            timing counting steps from ``feet[0]`` (its step 0 then never is in the horizon).
     """
 
     def __init__(self, feet: list[FootRef], timing: Timing, standing: tuple[Footstep, Footstep],
-                 params: WalkingParameters, cache: dict | None = None):
-        self.feet, self.timing, self.params = feet, timing, params
+                 params: WalkingParameters, cache: dict | None = None, first: int = 0):
+        self.feet, self.timing, self.params, self.first = feet, timing, params, first
         self.slot_count = next((i for i, foot in enumerate(reversed(feet)) if foot.slot is None), len(feet))
         self.standing = tuple(step if isinstance(step, FootRef) else FootRef.known(step) for step in standing)
         self._middle: FootRef | None = None

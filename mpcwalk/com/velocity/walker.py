@@ -230,23 +230,6 @@ class VelocityWalker(Recording, WalkResults):
     def _heading_at(self, sample: int) -> float:
         return float(self._heading_reference().at(sample))
 
-    def _known_feet(self) -> list[FootRef]:
-        """``FootRef.known`` of every support, each made once: a new list (the caller's to extend).
-
-        Supports are only appended (or replaced wholesale), so the list made for them is kept and
-        extended when they grow; it is rebuilt when its last support is not theirs any more. A
-        cycle therefore costs a list copy, not a Python loop over the walk's every support.
-        """
-        steps, refs, supports = self._known_steps, self._known_refs, self.supports
-        count = len(steps)
-        if count > len(supports) or (count and supports[count - 1] is not steps[-1]):
-            steps, refs, count = [], [], 0
-        if count < len(supports):  # new lists, never extended in place: copies share them
-            added = supports[count:]
-            steps, refs = steps + added, refs + [FootRef.known(step) for step in added]
-            self._known_steps, self._known_refs = steps, refs
-        return list(refs)
-
     def _stop_feet(self, count: int) -> tuple[bool, FootRef]:
         """``(last support beside the one before, landing beside the last)``, made once per support."""
         last, before = self.supports[count - 1], self.supports[count - 2] if count >= 2 else None
@@ -264,7 +247,8 @@ class VelocityWalker(Recording, WalkResults):
         """The supports of the current cycle's horizon."""
         self._update_start()
         k, fine, step = self.sample, self.m * self.n, self.double + self.single
-        feet = self._known_feet()
+        first = self.plan_window()
+        feet = self._known_feet(first)
         final = self.final
         stopping = (self.start is not None and self.command.is_zero and final is None
                     and not self.defer_stop)
@@ -278,17 +262,17 @@ class VelocityWalker(Recording, WalkResults):
                 final = count
         elif self.start is not None and final is None:
             timing = Timing(self.double, self.single, self.start, None)
-            index, heading = len(feet), self._heading_reference()
+            index, heading = len(self.supports), self._heading_reference()
             while timing.double_start(index) + self.double <= k + fine:
-                previous = feet[index - 1]
+                previous = feet[index - first - 1]
                 wanted = float(heading.at(timing.double_start(index)))
                 turn = math.remainder(wanted - previous.yaw, 2 * math.pi)
                 yaw = previous.yaw + min(max(turn, -self.region.max_turn), self.region.max_turn)
                 feet.append(FootRef(previous.side.other, yaw, None, index - len(self.supports)))
                 index += 1
-        timing = Timing(self.double, self.single, self.start, final)
-        plan = HorizonPlan(feet, timing, self._standing_refs, self.params, self._polygons)
-        return plan
+        timing = Timing(self.double, self.single, None if self.start is None else self.start + first * step,
+                        None if final is None else final - first)
+        return HorizonPlan(feet, timing, self._standing_refs, self.params, self._polygons, first)
 
     def describe(self, fine: bool = False) -> tuple[HorizonPlan, VelocityCycle]:
         """The horizon and the data of the current cycle's QP (nothing is advanced).
@@ -371,15 +355,15 @@ class VelocityWalker(Recording, WalkResults):
         constant, weights = plan.cycle_centres(k, m, self.n)[:2]
         centres = constant + weights @ footsteps if weights.shape[1] else constant
         count = len(self.supports)
-        timing = plan.timing
+        timing, known = plan.timing, count - plan.first  # the plan counts from plan.first
         if plan.timing.final is not None and self.final is None:
             final = timing.final
-            if final == len(self.supports) and timing.swing_start(final) < k + m:
+            if final == known and timing.swing_start(final) < k + m:
                 last = plan.feet[final]
                 self.supports.append(Footstep(*last.position, last.yaw, last.side))
-                self.final = final
-            elif final == len(self.supports) - 1 and timing.double_start(final) < k + m:
-                self.final = final
+                self.final = final + plan.first
+            elif final == known - 1 and timing.double_start(final) < k + m:
+                self.final = final + plan.first
         first = len(plan.feet) - plan.slot_count  # the variables are the last feet
         for index, foot in enumerate(plan.feet[first:], start=first):
             if foot.slot is not None and timing.swing_start(index) < k + m:
