@@ -1,7 +1,7 @@
 """Velocity walk cycle times: one ``VelocityWalker.advance()`` per 0.1 s MPC period.
 
 Usage: python benchmarks/bench_velocity.py [--passes P] [--json] [--long MINUTES [--window S]
-[--history-seconds S]]
+[--history-seconds S]] [--aged MINUTES [--window S]]
 
 Three walks (forward 0.25 m/s, lateral 0.1 m/s, turning 0.2 m/s at 0.2 rad/s), each 6 s at the
 command then 3 s at zero (a stop), ``P`` passes each (3 by default), garbage collector off,
@@ -19,6 +19,13 @@ and the process's resident memory then (``/proc/self/statm``, else ``resource.ge
 peak), garbage collector on (a long-running controller's setting). ``--history-seconds S``
 walks with ``VelocityWalker(history_seconds=S)`` (records of the last ``S`` seconds only, caches
 bounded); without it the walker keeps every record (its default).
+
+``--aged MINUTES`` times, side by side, a walker that keeps everything and one with
+``history_seconds=10`` walking that long against a young walker (the same command, restarted
+every 2 minutes after a first minute), one cycle of each in a random order every period, and
+prints per ``--window`` the ratio of their medians to the young one's: growth with the walk's
+length without the drift of a shared machine's load (the version timed must have
+``history_seconds``).
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import argparse
 import gc
 import json
 import os
+import random
 import resource
 import time
 
@@ -100,6 +108,44 @@ def long_walk(minutes: float, window_s: float = 120.0, history_seconds: float | 
             "load_average_end": [round(v, 2) for v in os.getloadavg()], "windows": windows}
 
 
+def aged_walks(minutes: float, window_s: float = 120.0) -> list[dict]:
+    """Per window: cycle medians [us] of a full, a bounded and a young walker, interleaved."""
+    def young() -> VelocityWalker:
+        walker = VelocityWalker()
+        walker.set_velocity(0.2, 0.0, 0.05)
+        walker.advance(round(60.0 / walker.qp.period))
+        return walker
+
+    walkers = {"full": VelocityWalker(), "young": young()}
+    try:
+        walkers["bounded"] = VelocityWalker(history_seconds=10.0)
+    except TypeError:  # a version without it: the full walker alone against the young one
+        pass
+    for name in walkers:
+        if name != "young":
+            walkers[name].set_velocity(0.2, 0.0, 0.05)
+    period = walkers["full"].qp.period
+    per_window, order = max(1, round(window_s / period)), list(walkers)
+    times = {name: np.zeros(per_window) for name in walkers}
+    rows, generator = [], random.Random(0)
+    for index in range(round(minutes * 60.0 / period)):
+        generator.shuffle(order)
+        for name in order:
+            start = time.perf_counter()
+            walkers[name].advance()
+            times[name][index % per_window] = time.perf_counter() - start
+        if walkers["young"].time >= 180.0:
+            walkers["young"] = young()
+        if (index + 1) % per_window == 0:
+            medians = {name: float(np.median(t) * 1e6) for name, t in times.items()}
+            row = {"end_s": round((index + 1) * period, 3), "load_average": round(os.getloadavg()[0], 2)}
+            for name, median in medians.items():
+                row[f"{name}_us"] = median
+                row[f"{name}_over_young"] = median / medians["young"]
+            rows.append(row)
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--passes", type=int, default=3)
@@ -107,7 +153,19 @@ def main() -> None:
     parser.add_argument("--long", type=float, metavar="MINUTES")
     parser.add_argument("--window", type=float, default=120.0, metavar="SECONDS")
     parser.add_argument("--history-seconds", type=float, metavar="SECONDS")
+    parser.add_argument("--aged", type=float, metavar="MINUTES")
     args = parser.parse_args()
+    if args.aged:
+        rows = aged_walks(args.aged, args.window)
+        if args.json:
+            print(json.dumps(rows, indent=2))
+            return
+        names = [name for name in ("full", "bounded", "young") if f"{name}_us" in rows[0]]
+        for row in rows:
+            medians = ", ".join(f"{name} {row[f'{name}_us']:6.1f}" for name in names)
+            ratios = ", ".join(f"{name} / young {row[f'{name}_over_young']:.3f}" for name in names[:-1])
+            print(f"to {row['end_s']:7.1f} s: {medians} us; {ratios} (load {row['load_average']})")
+        return
     if args.long:
         result = long_walk(args.long, args.window, args.history_seconds)
         if args.json:
