@@ -22,9 +22,14 @@ SCHEDULE = [(0.0, (0.25, 0.0, 0.1)), (12.0, (0.1, 0.1, -0.2)), (24.0, (0.15, -0.
             (33.0, (0.0, 0.0, 0.0))]
 
 
-def walk(duration_s, schedule=SCHEDULE, **options):
-    """A walker after ``schedule`` for ``duration_s``; ``options`` go to VelocityWalker."""
+def walk(duration_s, schedule=SCHEDULE, whole_plans=False, **options):
+    """A walker after ``schedule`` for ``duration_s``; ``options`` go to VelocityWalker.
+
+    ``whole_plans``: every cycle's plan holds every support (no window, as before windows).
+    """
     walker = VelocityWalker(**options)
+    if whole_plans:
+        walker.plan_window = lambda: 0
     end = round(duration_s / walker.params.sampling_period)
     while walker.sample < end:
         command = [c for t, c in schedule if t <= walker.time + 1e-9][-1]
@@ -78,6 +83,18 @@ def test_bounded_walker_walks_the_full_walk_bit_for_bit():
         [{k: c[k] for k in untimed} for c in full._cycles[-len(held):]]
     assert bounded.cycle_count == len(full._cycles) == len(streamed)
     assert np.array_equal(bounded.com_state, full.com_state)
+
+
+def test_plans_of_a_window_of_supports_walk_as_plans_of_all_of_them():
+    """The full walker's plans start 4 to 11 supports before the current one: the same walk."""
+    windowed, whole = walk(40.0), walk(40.0, whole_plans=True)
+    assert windowed.plan_window() >= 2 * FORGET_CHUNK and whole.plan_window() == 0
+    assert [pose(s) for s in windowed.supports] == [pose(s) for s in whole.supports]
+    assert windowed.final == whole.final is not None
+    for name in ("_states", "_jerks"):
+        assert np.array_equal(np.concatenate(getattr(windowed, name)), np.concatenate(getattr(whole, name)))
+    assert np.array_equal(np.array(windowed._centres), np.array(whole._centres))
+    assert [c["status"] for c in windowed._cycles] == [c["status"] for c in whole._cycles]
 
 
 def _kept(walker):
