@@ -2,10 +2,11 @@
 
 Usage: python benchmarks/bench_sim.py [--json] [--robot NAME] [--solver NAME]
 
-Prints, for the QP closed loop, preview closed loop and open loop (and the QP loop with step
-adjustment under the acceptance push, 100 N for 0.1 s mid single support, hrp2like only, its
-footstep moves timed in the generator's share): the real-time factor (simulated
-time / wall time of the loop) and the median and p99 per 5 ms cycle of the generator, the IK plus
+Prints, on the default 10 ms contact, for the QP closed loop (the default loop, with step
+adjustment), the same with fixed footsteps, the QP replanning from the measured state, preview
+closed loop and open loop (and the QP loop under the acceptance push, 100 N for 0.1 s mid single
+support, hrp2like only, its footstep moves timed in the generator's share): the real-time factor
+(simulated time / wall time of the loop) and the median and p99 per 5 ms cycle of the generator, the IK plus
 feedforward, the physics steps and the whole cycle. The offline plan, the model build and the
 IK's initial convergence are outside the timed loop.
 """
@@ -45,6 +46,8 @@ def main() -> None:
     qp = replace(automatic_qp_parameters(robot_walking_parameters(None, args.robot))[0], solver=args.solver)
     rows = {
         f"qp closed loop ({args.solver})": figures(simulate(robot=args.robot, generator="qp", qp=qp)),
+        "qp closed loop, fixed footsteps": figures(simulate(robot=args.robot, generator="qp", qp=qp,
+                                                            control=ControlParameters(step_adjustment=False))),
         "qp replanned from measured": figures(simulate(robot=args.robot, generator="qp", qp=qp,
                                                        control=ControlParameters.measured())),
         "preview closed loop": figures(simulate(robot=args.robot, generator="preview")),
@@ -57,10 +60,9 @@ def main() -> None:
         single = [p for p in reference.schedule.phases if p.kind.value == "single"][1]
         middle = (single.start_sample + single.sample_count / 2) * reference.params.sampling_period
         pushed = simulate(robot=args.robot, generator="qp", qp=qp,
-                          control=ControlParameters(step_adjustment=True),
                           disturbances=Disturbances(pushes=(Push(middle, 0.0, 100.0, 0.1),)))
-        rows["qp, step adjustment, 100 N push"] = figures(pushed)
-        rows["qp, step adjustment, 100 N push"]["moves"] = len(pushed.summary["step_adjustments"])
+        rows["qp, 100 N push"] = figures(pushed)
+        rows["qp, 100 N push"]["moves"] = len(pushed.summary["step_adjustments"])
     report = {"robot": args.robot, "cpus": os.cpu_count(), "cases": rows}
     if args.json:
         print(json.dumps(report, indent=1))

@@ -2,8 +2,9 @@
 
 Every case twice: the default loop (the generator on its own plan, the measured CoM entering through
 the model-error correction and the drift integral) and the loop that replans from the measured state
-(:meth:`mpcwalk.sim.params.ControlParameters.measured`: gains 1 on the innovation), on the default
-ground (contact time constant 20 ms) and on a stiffer one (5 ms).
+(:meth:`mpcwalk.sim.params.ControlParameters.measured`: gains 1 on the innovation), both with step
+adjustment (the default), on the default ground (contact time constant 10 ms), on MuJoCo's default
+20 ms (softer) and on 5 ms (stiffer).
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ def cell(result) -> str:
     s = result.summary
     if not s["upright"]:
         return f"falls at {s['fall_time']:.2f} s"
-    return f"{s['com_error_final'] * 1e3:.1f} mm"
+    moves = len(s.get("step_adjustments") or ())
+    moved = f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan, {moves} moves)" if moves else ""
+    return f"{s['com_error_final'] * 1e3:.1f} mm{moved}"
 
 
 def main() -> None:
@@ -34,14 +37,14 @@ def main() -> None:
         "Talos default walk, QP": dict(robot="talos"),
         "G1 default walk, QP": dict(robot="g1"),
     }
-    print("| case | default loop, 20 ms | replanning from the measured state, 20 ms "
-          "| default loop, 5 ms | replanning from the measured state, 5 ms |")
-    print("| --- | ---: | ---: | ---: | ---: |")
+    print("| case | default loop, 10 ms | replanning from the measured state, 10 ms "
+          "| default loop, 20 ms | measured, 20 ms | default loop, 5 ms | measured, 5 ms |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for name, kwargs in cases.items():
         kwargs = dict(kwargs)
         jerk_weight = kwargs.pop("jerk_weight", None)
         cells = []
-        for contact in (0.02, 0.005):
+        for contact in (0.01, 0.02, 0.005):
             for control in (ControlParameters(jerk_weight=jerk_weight),
                             ControlParameters.measured(jerk_weight=jerk_weight)):
                 if kwargs.get("open_loop") and control.position_feedback:

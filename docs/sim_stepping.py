@@ -1,14 +1,15 @@
 """The README's step-adjustment table: python docs/sim_stepping.py (a few minutes).
 
 ``python docs/sim_stepping.py figure`` writes docs/sim_stepping.png instead: the study walk pushed
-forward by 110 N for 0.1 s in the middle of its second single support, which the default QP loop
+forward by 130 N for 0.1 s in the middle of its second single support, which the default QP loop
 falls on with fixed footsteps and survives with step adjustment (tests/test_stepping.py).
 
-Every acceptance case of the closed loop in four loops on the default ground (20 ms contact): the
+Every acceptance case of the closed loop in four loops on the default ground (10 ms contact): the
 default loop and the one that replans from the measured state
-(:meth:`mpcwalk.sim.params.ControlParameters.measured`), each without and with step adjustment
-(:mod:`mpcwalk.sim.stepping`). A cell is the final CoM error to the offline plan, or the fall time,
-and the number of footstep moves when there were any.
+(:meth:`mpcwalk.sim.params.ControlParameters.measured`), each with step adjustment (the default,
+:mod:`mpcwalk.sim.stepping`) and with the plan's footsteps. A cell is the final CoM error to the
+offline plan (and to the moved plan's end when footsteps moved), or the fall time, and the number
+of footstep moves when there were any.
 """
 
 from __future__ import annotations
@@ -41,8 +42,8 @@ def figure() -> None:
     params = robot_walking_parameters(None, "hrp2like")
     plan = plan_from_steps(study_steps(params.feet_spacing), params)
     single = [p for p in zmp_reference(plan, params).schedule.phases if p.kind.value == "single"][1]
-    push = Push((single.start_sample + single.sample_count // 2) * params.sampling_period, 110.0, 0.0, 0.1)
-    for control in (ControlParameters(), ControlParameters(step_adjustment=True)):
+    push = Push((single.start_sample + single.sample_count // 2) * params.sampling_period, 130.0, 0.0, 0.1)
+    for control in (ControlParameters(step_adjustment=False), ControlParameters()):
         result = simulate(plan, params, control=control, disturbances=Disturbances(pushes=(push,)),
                           fit_to_robot=False)
         print(control.step_adjustment, cell(result), flush=True)
@@ -62,21 +63,22 @@ def main() -> None:
         "same push, preview": dict(generator="preview", disturbances=push),
         "Talos default walk, QP": dict(robot="talos"),
         "G1 default walk, QP": dict(robot="g1"),
+        "G1 default walk, preview": dict(robot="g1", generator="preview"),
     }
     for robot in ("hrp2like", "talos", "g1"):
         params = robot_walking_parameters(None, robot)
         cases[f"{robot} standing 5 s, QP"] = dict(plan=standing_plan(params), params=params, robot=robot,
                                                   sim=SimulationParameters(settle_time=1.5))
     wanted = sys.argv[1:]
-    print("| case | default loop | default loop, step adjustment | replanning from the measured state "
-          "| measured, step adjustment |")
+    print("| case | default loop (step adjustment) | default loop, fixed footsteps "
+          "| replanning from the measured state (step adjustment) | measured, fixed footsteps |")
     print("| --- | ---: | ---: | ---: | ---: |")
     for name, kwargs in cases.items():
         if wanted and not any(w in name for w in wanted):
             continue
         cells = []
-        for control in (ControlParameters(), ControlParameters(step_adjustment=True),
-                        ControlParameters.measured(), ControlParameters.measured(step_adjustment=True)):
+        for control in (ControlParameters(), ControlParameters(step_adjustment=False),
+                        ControlParameters.measured(), ControlParameters.measured(step_adjustment=False)):
             cells.append(cell(simulate(control=control, **kwargs)))
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
 

@@ -149,6 +149,29 @@ def test_measured_loops_only_when_named():
     assert StudyConfig(generators=named).compared_generators == named
     with pytest.raises(ParameterError, match="generators"):
         StudyConfig(generators=("qp-stepping-measured",))
+    fixed = ("qp-fixed", "preview-fixed", "qp-measured-fixed", "preview-measured-fixed")
+    assert StudyConfig(generators=fixed).compared_generators == fixed
+    assert not set(fixed) & set(StudyConfig().compared_generators)
+
+
+def test_generator_names_map_to_the_loops():
+    """``qp`` is the default loop (step adjustment on), ``-fixed`` the plan's footsteps, ``-stepping``
+    the default named, ``-measured`` the gains-1 loop."""
+    from mpcwalk.sim.params import ControlParameters
+    from mpcwalk.sim.study import generator_control
+
+    default, measured = ControlParameters(), ControlParameters.measured()
+    assert default.step_adjustment and measured.step_adjustment
+    fixed = ControlParameters(step_adjustment=False)
+    measured_fixed = ControlParameters.measured(step_adjustment=False)
+    expected = {"open-loop": ("preview", default), "qp": ("qp", default), "preview": ("preview", default),
+                "qp-stepping": ("qp", default), "preview-stepping": ("preview", default),
+                "qp-fixed": ("qp", fixed), "preview-fixed": ("preview", fixed),
+                "qp-measured": ("qp", measured), "qp-measured-stepping": ("qp", measured),
+                "qp-measured-fixed": ("qp", measured_fixed),
+                "preview-measured-fixed": ("preview", measured_fixed)}
+    for name, loop in expected.items():
+        assert generator_control(name) == loop, name
 
 
 def test_cli_json_csv_and_figure(tmp_path, capsys):

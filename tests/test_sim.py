@@ -167,6 +167,20 @@ def test_cli_rejects_a_bad_push():
     assert "push" in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
+def test_cli_step_adjustment_and_contact_flags():
+    """Step adjustment on by default (``--no-step-adjustment`` turns it off), the contact time constant
+    from ``--contact-time-constant`` (default: the library's 10 ms)."""
+    from mpcwalk.cli import build_parser
+
+    parser = build_parser()
+    default = parser.parse_args(["sim"])
+    assert default.step_adjustment is True and default.contact_time_constant is None
+    assert SimulationParameters().contact_time_constant == 0.01
+    assert parser.parse_args(["sim", "--step-adjustment"]).step_adjustment is True
+    changed = parser.parse_args(["sim", "--no-step-adjustment", "--contact-time-constant", "0.02"])
+    assert changed.step_adjustment is False and changed.contact_time_constant == 0.02
+
+
 def _corners(foot, length, width):
     c, s = np.cos(foot[5]), np.sin(foot[5])
     return [foot[:2] + np.array([c * dx - s * dy, s * dx + c * dy])
@@ -242,26 +256,59 @@ def test_other_robots_stand(robot):
     assert drift.max() < 5e-3
 
 
+def _error_to_moved_plan(result, plan):
+    """Final CoM error to the moved plan's end, recomputed from the recorded feet: the offline plan's
+    final CoM shifted by the move of the final feet's midpoint (the LIPM is invariant by translation)."""
+    final_left, final_right = plan.final_feet()
+    shift = 0.5 * (result.left_foot[-1, :2] + result.right_foot[-1, :2]
+                   - final_left.position - final_right.position)
+    return float(np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2] - shift))
+
+
 def test_talos_walks_the_default_walk():
     walk = simulate(robot="talos", generator="qp")
     assert walk.summary["upright"], walk.summary
-    assert walk.summary["com_error_final"] < 0.01  # 4.1 mm (39.7 mm before the drift integral was clipped)
+    # 0.2 mm on the default 10 ms contact with step adjustment (4.1 mm on 20 ms without; 39.7 mm
+    # there before the drift integral was clipped)
+    assert walk.summary["com_error_final"] < 0.01
 
 
 def test_lateral_push_mid_single_support_survived_by_the_qp():
-    """100 N for 0.1 s, to the left, in the middle of the second single support (right foot)."""
+    """100 N for 0.1 s, to the left, in the middle of the second single support (right foot): the
+    default QP loop survives it by moving its landings; with the plan's footsteps it falls. Throughout
+    the surviving run the CoP recomputed from the contact forces is in the hull of the loaded soles
+    where the simulated robot has them (pinocchio FK of the recorded configuration; to the moved
+    plan's soles it is up to 23 mm outside, a foot landing 2 cm off its moved place: README); the CoM
+    ends within 1 cm of the moved plan's end."""
     from mpcwalk.sim import simulation_reference
+    from mpcwalk.sim.params import ControlParameters
+    from mpcwalk.sim.setup import default_plan
+
+    from .sim_checks import cop_margins, simulated_sole_poses
 
     reference = simulation_reference(None, None)
     single = [phase for phase in reference.schedule.phases if phase.kind.value == "single"][1]
     middle = (single.start_sample + single.sample_count / 2) * reference.params.sampling_period
-    push = Push(middle, 0.0, 100.0, 0.1)
-    result = simulate(disturbances=Disturbances(pushes=(push,)))
+    pushes = Disturbances(pushes=(Push(middle, 0.0, 100.0, 0.1),))
+    result = simulate(disturbances=pushes)
     assert result.summary["impulse"] == pytest.approx(10.0)
     applied = result.applied_force[:, 1] > 0.0
     assert applied.sum() == pytest.approx(0.1 / reference.params.sampling_period, abs=1)
     assert result.time[applied][0] == pytest.approx(middle, abs=0.005)
     assert result.summary["upright"], result.summary
+    assert result.summary["step_adjustments"]
+    assert _error_to_moved_plan(result, default_plan(reference.params)) < 0.01
+
+    description = robots.robot_description("hrp2like")
+    size = (description.foot_length, description.foot_width)
+    left = simulated_sole_poses(result, description.left_foot_frame)
+    right = simulated_sole_poses(result, description.right_foot_frame)
+    samples, margins, _ = cop_margins(result, left, right, *size)
+    assert len(samples) > 0.9 * result.sample_count
+    assert margins.min() > -1e-3  # on the sole's edge at worst (a sole rolling)
+
+    fixed = simulate(disturbances=pushes, control=ControlParameters(step_adjustment=False))
+    assert not fixed.summary["upright"]  # falls at 6.07 s on the default 10 ms contact
 
 
 def test_tracking_lag_step_response():
@@ -375,12 +422,19 @@ def test_infeasible_observed_state_gets_the_softened_qp_jerk():
     assert hard_loop.softened == 0 and len(hard_loop.failures) == 1
 
 
-def test_g1_walks_the_default_walk_on_a_stiffer_ground():
-    """On a 10 ms contact G1's 5 cm soles roll less than gravity tips it (README, closed loop):
-    the default loop walks the default walk. On the default 20 ms contact it does not."""
-    result = simulate(robot="g1", generator="qp", sim=SimulationParameters(contact_time_constant=0.01))
+def test_g1_walks_the_default_walk():
+    """On the default 10 ms contact G1's 5 cm soles roll less than gravity tips it (README, "Why G1
+    falls"): the default QP loop walks the default walk. Its sway moves landings (43 moves), so the CoM
+    ends 31.9 mm from the offline plan and within 1 cm of the moved one. With preview control it
+    still falls (5.95 s), and on the 20 ms contact the QP loop falls too (5.30 s): README."""
+    from mpcwalk.sim.setup import default_plan
+
+    result = simulate(robot="g1", generator="qp")
     assert result.summary["upright"], result.summary
-    assert np.linalg.norm(result.com_measured[-1, :2] - result.com_planned[-1, :2]) < 0.01
+    error = _error_to_moved_plan(result, default_plan(robot_walking_parameters(None, "g1")))
+    assert error < 0.01
+    summary = result.summary
+    assert error == pytest.approx(summary.get("com_error_final_moved", summary["com_error_final"]))
 
 
 def test_sim_walks_the_footsteps_a_velocity_walk_chose(tmp_path):

@@ -34,8 +34,12 @@ def add_parser(commands) -> None:
     sim.add_argument("--replan-from", choices=("plan", "measured"), default="plan",
                      help="state the generator's law sees: its plan (with the CoM corrections) or the "
                           "measured CoM position and velocity (default %(default)s)")
-    sim.add_argument("--step-adjustment", action="store_true",
-                     help="move the coming landings by the measured capture point (sim/stepping.py)")
+    sim.add_argument("--step-adjustment", action=argparse.BooleanOptionalAction, default=True,
+                     help="move the coming landings by the measured capture point (sim/stepping.py; "
+                          "default on); --no-step-adjustment walks the plan's footsteps")
+    sim.add_argument("--contact-time-constant", type=float, metavar="S",
+                     help="MuJoCo's contact time constant solref[0] [s] (default 0.01; 0.02 is "
+                          "MuJoCo's own default, a softer ground)")
     sim.add_argument("--settle-time", type=float, help="time simulated after the walk [s] (1.0)")
     sim.add_argument("--out", type=Path, help="record of the simulation (.npz)")
     sim.add_argument("--summary-json", nargs="?", const="-", metavar="FILE",
@@ -69,10 +73,12 @@ def command_sim(args: argparse.Namespace) -> int:
         qp = qp_parameters(args, params)
         if args.solver is None:
             qp = replace(qp, solver=DEFAULT_QP_SOLVER)
-    sim = SimulationParameters() if args.settle_time is None else \
-        SimulationParameters(settle_time=args.settle_time)
+    physics = {name: value for name, value in (("settle_time", args.settle_time),
+                                               ("contact_time_constant", args.contact_time_constant))
+               if value is not None}
+    sim = SimulationParameters(**physics)
     stabilizer = StabilizerParameters(kind=args.stabilizer) if args.stabilizer else None
-    stepping = {"step_adjustment": True} if args.step_adjustment else {}
+    stepping = {"step_adjustment": bool(args.step_adjustment)}
     control = ControlParameters.measured(**stepping) if args.replan_from == "measured" else \
         ControlParameters(**stepping)
     result = simulate(plan, params, robot=args.robot, generator=args.generator, open_loop=args.open_loop,

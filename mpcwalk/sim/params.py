@@ -108,8 +108,16 @@ class SimulationParameters:
     Attributes:
         timestep: Physics step [s].
         friction: Sliding friction coefficient between the soles and the ground.
-        contact_time_constant: Time constant of MuJoCo's soft contact (``solref[0]``) [s]: the
-            smaller, the stiffer the ground (at least two physics steps).
+        contact_time_constant: Time constant of MuJoCo's soft contact (``solref[0]``, damping
+            ratio 1) [s]: the smaller, the stiffer the ground (at least two physics steps). The
+            default 10 ms is a reading, not a measurement: the floor is rigid and the compliance
+            of the soles is not known for any of the robots, so the contact stands for the sole.
+            10 ms is stiffer than MuJoCo's generic 20 ms default (a standing hrp2like's soles
+            sink about 0.5 mm instead of about 1 mm: README, "Simulation") and still 20 physics
+            steps of 0.5 ms, ten times the two steps MuJoCo asks for. On it hrp2like, Talos and
+            G1 stand and walk the default walk in the default loop; on 20 ms G1's 5 cm soles roll
+            and it falls (README, "Why G1 falls"). The 100 N acceptance push is survived on
+            it with step adjustment (:attr:`ControlParameters.step_adjustment`), not without.
         settle_time: Time simulated after the walk's reference ends [s].
         measurement_noise_com: Standard deviation of the measured CoM position [m].
         measurement_noise_velocity: Standard deviation of the measured CoM velocity [m/s].
@@ -122,7 +130,7 @@ class SimulationParameters:
 
     timestep: float = 0.0005
     friction: float = 1.0
-    contact_time_constant: float = 0.02
+    contact_time_constant: float = 0.01
     settle_time: float = 1.0
     measurement_noise_com: float = 0.0
     measurement_noise_velocity: float = 0.0
@@ -184,8 +192,9 @@ class ControlParameters:
 
     The defaults (gains 0, :meth:`measured` for gains 1) leave the generator on its plan and bring
     the measured CoM where the plan wants it through the model-error correction and the drift
-    integral: on the default 20 ms contact, every gain-1 variant measured falls under the 100 N
-    push, on Talos and G1 (README, "closed loop"), so it is not the default.
+    integral: on the 20 ms contact, every gain-1 variant measured falls under the 100 N push, on
+    Talos and G1, and on the default 10 ms contact with step adjustment it still falls under the
+    push and with the heavier trunk (README, "closed loop"), so it is not the default.
 
     Attributes:
         position_feedback: Gain :math:`g_p` on the CoM position innovation, in ``[0, 1]``.
@@ -221,7 +230,12 @@ class ControlParameters:
             the last jerk.
         step_adjustment: Move the coming landing (and the later supports with it) by the part
             of the capture point's predicted deviation at touchdown that the ankle cannot take
-            (:mod:`mpcwalk.sim.stepping`).
+            (:mod:`mpcwalk.sim.stepping`). On by default: on the default 10 ms contact
+            (:attr:`SimulationParameters.contact_time_constant`) the default loop falls after
+            the 100 N acceptance push with fixed footsteps and survives it with the landings
+            moved; hrp2like's nominal walks stay inside the ankle's reach and do not move, while
+            Talos's and G1's sway moves some landings by a centimetre or so (README, "Step
+            adjustment"). False: the footsteps of the plan, as before.
         step_zmp_margin: The ankle's ZMP may move up to the stance sole's edges less this
             margin [m] before the step moves (:meth:`step_reach`).
         step_lock_time: No move when the coming touchdown is nearer than this [s].
@@ -240,7 +254,7 @@ class ControlParameters:
     innovation_filter_time: float = 0.0
     jerk_weight: float | None = None
     soft_fallback: bool = True
-    step_adjustment: bool = False
+    step_adjustment: bool = True
     step_zmp_margin: float = 0.03
     step_lock_time: float = 0.1
 

@@ -15,9 +15,13 @@ Models, that is, what a trial runs:
 
 - ``mujoco``: the robot walking in MuJoCo (:func:`mpcwalk.sim.loop.simulate`), pushed at the
   trunk, with the generators ``open-loop`` (the whole-body plan of preview control replayed),
-  ``preview`` and ``qp`` (the default closed loop), and, when named, ``qp-measured`` and
-  ``preview-measured`` (the closed loop replanning from the measured state), ``qp-stepping``,
-  ``preview-stepping`` and ``qp-measured-stepping`` (the same loops with step adjustment). A trial
+  ``preview`` and ``qp`` (the default closed loop, which moves its footsteps by the measured
+  capture point, :mod:`mpcwalk.sim.stepping`), and, when named, ``qp-fixed`` and
+  ``preview-fixed`` (the same loop on the plan's footsteps, the default before step adjustment
+  was), ``qp-measured`` and ``preview-measured`` (the closed loop replanning from the measured
+  state, with step adjustment) and ``qp-measured-fixed``. A ``-stepping`` suffix
+  (``qp-stepping``, ``preview-stepping``, ``qp-measured-stepping``) names step adjustment
+  explicitly: the same loops as without it, kept so that earlier commands still run. A trial
   is survived when the run ends upright; a closed-loop QP that has no solution after the push
   (:class:`~mpcwalk.errors.NoSolutionFound`) counts as a fall, and the table says how many
   trials ended that way.
@@ -46,10 +50,33 @@ MODEL_GENERATORS = {"mujoco": ("open-loop", "preview", "qp"), "lipm": ("fixed-st
 
 #: Controllers a study runs when named (``--generators``) but not by default: the closed loops that
 #: replan from the measured state (``-measured``, :meth:`~mpcwalk.sim.params.ControlParameters.measured`),
-#: and those that move their footsteps by the measured capture point (``-stepping``,
-#: :mod:`mpcwalk.sim.stepping`).
-EXTRA_GENERATORS = {"mujoco": ("qp-measured", "preview-measured", "qp-stepping", "preview-stepping",
-                               "qp-measured-stepping"), "lipm": ()}
+#: those that keep the plan's footsteps (``-fixed``, step adjustment off), and the explicit names of
+#: the loops that move them by the measured capture point (``-stepping``, :mod:`mpcwalk.sim.stepping`;
+#: the default, so ``qp-stepping`` is ``qp``).
+EXTRA_GENERATORS = {"mujoco": ("qp-fixed", "preview-fixed", "qp-measured", "preview-measured",
+                               "qp-measured-fixed", "preview-measured-fixed", "qp-stepping",
+                               "preview-stepping", "qp-measured-stepping"), "lipm": ()}
+
+
+def generator_control(name: str) -> tuple[str, Any]:
+    """The CoM generator and the closed loop's settings of a ``mujoco`` study controller.
+
+    ``name`` is ``open-loop``, ``qp``, ``qp-fixed``, ``qp-measured-stepping``, ...; the second value
+    is a :class:`~mpcwalk.sim.params.ControlParameters`.
+
+    The suffixes: ``measured`` replans from the measured state; ``fixed`` turns step adjustment
+    off, ``stepping`` names it on (the default).
+    """
+    from .params import ControlParameters
+
+    if name == "open-loop":
+        return "preview", ControlParameters()
+    generator, *options = name.split("-")
+    stepping = {"step_adjustment": False} if "fixed" in options else \
+        {"step_adjustment": True} if "stepping" in options else {}
+    control = ControlParameters.measured(**stepping) if "measured" in options else \
+        ControlParameters(**stepping)
+    return generator, control
 
 
 @dataclass(frozen=True)
@@ -177,18 +204,15 @@ def mujoco_survives(task: PushTask, params: WalkingParameters, steps: str, setti
     from ..com.pipeline import plan_from_steps
     from ..errors import NoSolutionFound
     from .loop import simulate
-    from .params import ControlParameters, Disturbances, Push
+    from .params import Disturbances, Push
 
     pushes = (Push(setting.time, force * setting.direction[0], force * setting.direction[1], duration),) \
         if force > 0.0 else ()
     open_loop = task.generator == "open-loop"
-    generator, *options = task.generator.split("-")
-    stepping = {"step_adjustment": True} if "stepping" in options else {}
-    control = ControlParameters.measured(**stepping) if "measured" in options else \
-        ControlParameters(**stepping)
+    generator, control = generator_control(task.generator)
     try:
         result = simulate(plan_from_steps(steps, params), params, robot=task.config.robot,
-                          generator="preview" if open_loop else generator, open_loop=open_loop,
+                          generator=generator, open_loop=open_loop,
                           disturbances=Disturbances(pushes), control=control)
     except NoSolutionFound:
         return False, True
