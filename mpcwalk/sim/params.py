@@ -112,12 +112,14 @@ class SimulationParameters:
             ratio 1) [s]: the smaller, the stiffer the ground (at least two physics steps). The
             default 10 ms is a reading, not a measurement: the floor is rigid and the compliance
             of the soles is not known for any of the robots, so the contact stands for the sole.
-            10 ms is stiffer than MuJoCo's generic 20 ms default (a standing hrp2like's soles
-            sink about 0.5 mm instead of about 1 mm: README, "Simulation") and still 20 physics
-            steps of 0.5 ms, ten times the two steps MuJoCo asks for. On it hrp2like, Talos and
-            G1 stand and walk the default walk in the default loop; on 20 ms G1's 5 cm soles roll
-            and it falls (README, "Why G1 falls"). The 100 N acceptance push is survived on
-            it with step adjustment (:attr:`ControlParameters.step_adjustment`), not without.
+            10 ms is stiffer than MuJoCo's generic 20 ms default (a sole carrying the robot in
+            single support sinks 0.41-0.48 mm instead of 0.98-1.24 mm over hrp2like, Talos and
+            G1; README, "Simulation") and still 20 physics steps of 0.5 ms, ten times the two
+            steps MuJoCo asks for. On it hrp2like, Talos and G1 stand and walk the default walk
+            in the default loop (G1 with the QP; with preview control it falls); on 20 ms G1's
+            5 cm soles roll and it falls (README, "Why G1 falls"). The 100 N acceptance push is
+            survived on it with step adjustment (:attr:`ControlParameters.step_adjustment`), not
+            without.
         settle_time: Time simulated after the walk's reference ends [s].
         measurement_noise_com: Standard deviation of the measured CoM position [m].
         measurement_noise_velocity: Standard deviation of the measured CoM velocity [m/s].
