@@ -227,6 +227,30 @@ def _values_from_gram(lam, size, working, total, gram, steps, phases, count, end
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
+def stationarity(x, lam, size, sub_rows, deviation):  # pragma: no cover - compiled
+    """``deviation = -C_W^T lambda`` over the subset's first ``size`` rows, and its gap to ``x``.
+
+    Returns:
+        ``(max |x - deviation|, scale)`` with ``scale = max(1, |x|_inf, |lambda|_inf)``: the
+        stationarity residual of the least-distance problem and what it is relative to.
+    """
+    variables = x.shape[0]
+    for c in range(variables):
+        deviation[c] = 0.0
+    for p in range(size):
+        for c in range(variables):
+            deviation[c] -= sub_rows[p, c] * lam[p]
+    scale = 1.0
+    dual = 0.0
+    for c in range(variables):
+        scale = max(scale, abs(x[c]))
+        dual = max(dual, abs(x[c] - deviation[c]))
+    for p in range(size):
+        scale = max(scale, abs(lam[p]))
+    return dual, scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, reach, member,
          working, sense, sub_upper, sub_lower, sub_rows, steps, phases, count, end_phase, normals,
          zmp_input, acceleration_input, capture_input, with_acceleration, with_capture, gram,
@@ -248,18 +272,7 @@ def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, 
         above ``check_tolerance`` ends the loop at once (violation and gap NaN: not evaluated).
     """
     variables = x.shape[0]
-    for c in range(variables):
-        deviation[c] = 0.0
-    for p in range(size):
-        for c in range(variables):
-            deviation[c] -= sub_rows[p, c] * lam[p]
-    scale = 1.0
-    dual = 0.0
-    for c in range(variables):
-        scale = max(scale, abs(x[c]))
-        dual = max(dual, abs(x[c] - deviation[c]))
-    for p in range(size):
-        scale = max(scale, abs(lam[p]))
+    dual, scale = stationarity(x, lam, size, sub_rows, deviation)
     if not dual <= check_tolerance * scale:
         residuals[0], residuals[1], residuals[2], residuals[3] = np.nan, dual / scale, np.nan, 0.0
         return size

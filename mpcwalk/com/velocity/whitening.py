@@ -25,13 +25,13 @@ from numba import njit
 
 from ...errors import NoSolutionFound
 from ..qp.condensed import QpProblem
+from ..qp.kernels import FASTMATH
 
 
-@njit(cache=True, nogil=True)
-def cholesky_inverse(hessian, out):  # pragma: no cover - compiled
-    """Write ``L^{-1}`` of ``hessian = L L^T`` into ``out``; False if not positive definite."""
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def cholesky_factor(hessian, factor):  # pragma: no cover - compiled
+    """Lower ``L`` of ``hessian = L L^T`` into ``factor`` (upper part zeroed); False if not PD."""
     n = hessian.shape[0]
-    factor = np.zeros((n, n))
     for j in range(n):
         pivot = hessian[j, j]
         for k in range(j):
@@ -45,6 +45,17 @@ def cholesky_inverse(hessian, out):  # pragma: no cover - compiled
             for k in range(j):
                 value -= factor[i, k] * factor[j, k]
             factor[i, j] = value / diagonal
+            factor[j, i] = 0.0
+    return True
+
+
+@njit(cache=True, nogil=True)
+def cholesky_inverse(hessian, out):  # pragma: no cover - compiled
+    """Write ``L^{-1}`` of ``hessian = L L^T`` into ``out``; False if not positive definite."""
+    n = hessian.shape[0]
+    factor = np.zeros((n, n))
+    if not cholesky_factor(hessian, factor):
+        return False
     out[:, :] = 0.0
     for j in range(n):
         out[j, j] = 1.0 / factor[j, j]

@@ -31,6 +31,8 @@ from numba import njit
 
 from ..qp.daqp_backend import daqp_status
 from ..qp.kernels import FASTMATH
+from ..qp.working_set import stationarity
+from .whitening import cholesky_factor
 
 #: DAQP's ``sense`` bits: active (warm start), and the lower bound of a two-sided row.
 ACTIVE, LOWER = 1, 2
@@ -58,27 +60,6 @@ def row_keys(sample, zmp_steps, zmp_normals, period_samples, period_count, total
             keys[count + axis * period_count + i] = -2 - 2 * (sample + (i + 1) * period_samples) - axis
     for r in range(count + 2 * period_count, total):
         keys[r] = -1
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _factor(hessian, factor):  # pragma: no cover - compiled
-    """Lower ``L`` of ``hessian = L L^T`` into ``factor`` (upper part zeroed); False if not PD."""
-    n = hessian.shape[0]
-    for j in range(n):
-        pivot = hessian[j, j]
-        for k in range(j):
-            pivot -= factor[j, k] * factor[j, k]
-        if not pivot > 0.0:
-            return False
-        diagonal = np.sqrt(pivot)
-        factor[j, j] = diagonal
-        for i in range(j + 1, n):
-            value = hessian[i, j]
-            for k in range(j):
-                value -= factor[i, k] * factor[j, k]
-            factor[i, j] = value / diagonal
-            factor[j, i] = 0.0
-    return True
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
@@ -131,7 +112,7 @@ def start(hessian, gradient, rows, lower, upper, tolerance, previous_keys, previ
     """
     n = hessian.shape[0]
     total = rows.shape[0]
-    if not _factor(hessian, factor):
+    if not cholesky_factor(hessian, factor):
         return -1
     white = np.empty(n)  # w0 = -L^{-1} g, then z0 = L^{-T} w0
     _forward(factor, gradient, white)
@@ -191,17 +172,8 @@ def grow(x, lam, size, rows, lower, upper, tolerance, check_tolerance, keys, fac
     """
     n = factor.shape[0]
     total = rows.shape[0]
-    deviation = np.zeros(n)
-    for p in range(size):
-        for i in range(n):
-            deviation[i] -= sub_rows[p, i] * lam[p]
-    scale = 1.0
-    dual = 0.0
-    for i in range(n):
-        scale = max(scale, abs(x[i]))
-        dual = max(dual, abs(x[i] - deviation[i]))
-    for p in range(size):
-        scale = max(scale, abs(lam[p]))
+    deviation = np.empty(n)
+    dual, scale = stationarity(x, lam, size, sub_rows, deviation)
     if not dual <= check_tolerance * scale:
         residuals[0], residuals[1], residuals[2], residuals[3] = np.nan, dual / scale, np.nan, 0.0
         return size
