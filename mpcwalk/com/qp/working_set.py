@@ -226,6 +226,18 @@ def _values_from_gram(lam, size, working, total, gram, steps, phases, count, end
         r += 1
 
 
+@njit(cache=True, nogil=True)
+def mark_sense(lam, size, sense):  # pragma: no cover - compiled
+    """DAQP's ``sense`` of the subset's rows from their multipliers: active upper, active lower, free."""
+    for p in range(size):
+        if lam[p] > 0.0:
+            sense[p] = ACTIVE
+        elif lam[p] < 0.0:
+            sense[p] = ACTIVE | LOWER
+        else:
+            sense[p] = 0
+
+
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def stationarity(x, lam, size, sub_rows, deviation):  # pragma: no cover - compiled
     """``deviation = -C_W^T lambda`` over the subset's first ``size`` rows, and its gap to ``x``.
@@ -285,13 +297,7 @@ def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, 
     else:
         row_values(deviation, steps, phases, count, end_phase, normals, zmp_input,
                    acceleration_input, capture_input, with_acceleration, with_capture, values)
-    for p in range(size):
-        if lam[p] > 0.0:
-            sense[p] = ACTIVE
-        elif lam[p] < 0.0:
-            sense[p] = ACTIVE | LOWER
-        else:
-            sense[p] = 0
+    mark_sense(lam, size, sense)
     edges = normals.shape[1]
     grown = size
     primal = 0.0

@@ -31,11 +31,9 @@ from numba import njit
 
 from ..qp.daqp_backend import daqp_status
 from ..qp.kernels import FASTMATH
-from ..qp.working_set import stationarity
+from ..qp.working_set import ACTIVE, LOWER, mark_sense, stationarity
 from .whitening import cholesky_factor
 
-#: DAQP's ``sense`` bits: active (warm start), and the lower bound of a two-sided row.
-ACTIVE, LOWER = 1, 2
 #: Quantum of the normals in a ZMP row's key (rows of one polygon differ by far more).
 NORMAL_STEPS = 8192
 
@@ -180,13 +178,7 @@ def grow(x, lam, size, rows, lower, upper, tolerance, check_tolerance, keys, fac
     _backward(factor, deviation, z)  # z = z0 + L^{-T} d
     for j in range(n):
         z[j] += z0[j]
-    for p in range(size):
-        if lam[p] > 0.0:
-            sense[p] = ACTIVE
-        elif lam[p] < 0.0:
-            sense[p] = ACTIVE | LOWER
-        else:
-            sense[p] = 0
+    mark_sense(lam, size, sense)
     grown = size
     primal = 0.0
     current = np.empty(total)
