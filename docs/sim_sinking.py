@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpcwalk.body.robots import load_model, robot_description
-from mpcwalk.optional import pinocchio
+from mpcwalk.body.robots import robot_description
 from mpcwalk.sim import (
     ControlParameters,
     SimulationParameters,
@@ -20,19 +19,12 @@ from mpcwalk.sim import (
     simulate,
     standing_plan,
 )
-from mpcwalk.sim.figure import simulated_joint_trajectory
+from mpcwalk.sim.figure import simulated_frame_transforms
 
 
 def heights(result, frame: str) -> np.ndarray:
     """Height of a sole frame at every sample [m]."""
-    pin = pinocchio()
-    model = load_model(robot_description(result.robot))
-    data, frame_id = model.createData(), model.getFrameId(frame)
-    out = []
-    for q in simulated_joint_trajectory(result).q:
-        pin.framesForwardKinematics(model, data, q)
-        out.append(data.oMf[frame_id].translation[2])
-    return np.array(out)
+    return simulated_frame_transforms(result, frame)[:, 2, 3]
 
 
 def main() -> None:

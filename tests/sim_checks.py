@@ -17,20 +17,11 @@ LOADED = 5.0
 
 def simulated_sole_poses(result, frame):
     """``(K, 3)`` x, y, yaw of a sole frame of the simulated robot (pinocchio FK of the record)."""
-    from mpcwalk.body.robots import load_model, robot_description
-    from mpcwalk.optional import pinocchio
-    from mpcwalk.sim.figure import simulated_joint_trajectory
+    from mpcwalk.sim.figure import simulated_frame_transforms
 
-    pin = pinocchio()
-    model = load_model(robot_description(result.robot))
-    data, frame_id = model.createData(), model.getFrameId(frame)
-    poses = []
-    for q in simulated_joint_trajectory(result).q:
-        pin.framesForwardKinematics(model, data, q)
-        placement = data.oMf[frame_id]
-        rotation = placement.rotation
-        poses.append([*placement.translation[:2], np.arctan2(rotation[1, 0], rotation[0, 0])])
-    return np.array(poses)
+    transforms = simulated_frame_transforms(result, frame)
+    return np.column_stack([transforms[:, 0, 3], transforms[:, 1, 3],
+                            np.arctan2(transforms[:, 1, 0], transforms[:, 0, 0])])
 
 
 def sole_corners(pose, length, width):

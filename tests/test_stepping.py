@@ -180,18 +180,9 @@ def test_clamp_landing_keeps_the_plans_own_step():
 
 def _sole_centres(result, frame):
     """``(K, 2)`` sole centre of the simulated robot (pinocchio forward kinematics of the record)."""
-    from mpcwalk.body.robots import load_model, robot_description
-    from mpcwalk.optional import pinocchio
-    from mpcwalk.sim.figure import simulated_joint_trajectory
+    from mpcwalk.sim.figure import simulated_frame_transforms
 
-    pin = pinocchio()
-    model = load_model(robot_description(result.robot))
-    data, frame_id = model.createData(), model.getFrameId(frame)
-    centres = []
-    for q in simulated_joint_trajectory(result).q:
-        pin.framesForwardKinematics(model, data, q)
-        centres.append(data.oMf[frame_id].translation[:2].copy())
-    return np.array(centres)
+    return simulated_frame_transforms(result, frame)[:, :2, 3]
 
 
 def test_a_push_the_fixed_footsteps_fall_on_is_survived_by_moving_the_landing():

@@ -112,6 +112,25 @@ def simulated_joint_trajectory(result: SimulationResult) -> JointTrajectory:
                            com_error=np.zeros(count), solve_time=np.zeros(count))
 
 
+def simulated_frame_transforms(result: SimulationResult, frame: str) -> np.ndarray:
+    """``(K, 4, 4)`` world placement of a frame of the simulated robot at every sample.
+
+    Pinocchio's forward kinematics of the recorded configurations
+    (:func:`simulated_joint_trajectory`), for example of a sole frame: where the simulated feet
+    really are, whatever the plan said.
+    """
+    from ..optional import pinocchio  # noqa: PLC0415
+
+    pin = pinocchio()
+    model = load_model(robot_description(result.robot))
+    data, frame_id = model.createData(), model.getFrameId(frame)
+    transforms = []
+    for q in simulated_joint_trajectory(result).q:
+        pin.framesForwardKinematics(model, data, q)
+        transforms.append(data.oMf[frame_id].homogeneous.copy())
+    return np.array(transforms)
+
+
 def write_simulation_html(result: SimulationResult, path: str | Path, frame_rate: float = 25.0) -> Path:
     """Meshcat animation of the simulated motion (:mod:`mpcwalk.body.meshcat_export`)."""
     from ..body.meshcat_export import write_walk_html  # noqa: PLC0415
