@@ -167,6 +167,18 @@ def test_cli_rejects_a_bad_push():
     assert "push" in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("flag, value, name", [("--contact-time-constant", "0.0001", "contact_time_constant"),
+                                              ("--settle-time", "-1", "settle_time"),
+                                              ("--trunk-mass-scale", "0", "trunk_mass_scale")])
+def test_cli_names_the_rejected_simulation_flag(flag, value, name):
+    """A bad physics or disturbance value is reported under its flag, before any simulation."""
+    result = subprocess.run([sys.executable, "-m", "mpcwalk.cli", "sim", flag, value],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    errors = [line for line in result.stderr.splitlines() if "error:" in line]
+    assert len(errors) == 1 and f"{flag} " in errors[0] and f"({name})" in errors[0], result.stderr
+
+
 def test_cli_step_adjustment_and_contact_flags():
     """Step adjustment on by default (``--no-step-adjustment`` turns it off), the contact time constant
     from ``--contact-time-constant`` (default: the library's 10 ms)."""

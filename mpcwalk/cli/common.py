@@ -65,6 +65,8 @@ WALK_FLAGS = (
 PARAMETER_FLAGS = {name: flag for flag, name, _, _ in WALK_FLAGS} | {
     "period": "--qp-period", "horizon_time": "--qp-horizon", "solver": "--solver",
     "zmp_margin": "--zmp-margin", "zmp_error_weight": "--qe", "input_increment_weight": "--r",
+    "contact_time_constant": "--contact-time-constant", "settle_time": "--settle-time",
+    "trunk_mass_scale": "--trunk-mass-scale", "trunk_com_offset": "--trunk-com-offset",
 }
 
 #: Allowed extensions of the output flags.
