@@ -77,7 +77,7 @@ def plot_simulation(result: SimulationResult, path: str | Path, title: str = "")
     top.set_aspect("equal")
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
-    top.set_title("top view, planned support polygons")
+    top.set_title("top view, supports as walked")
     top.grid(alpha=0.3)
     top.legend(loc="best", fontsize="small")
     s = r.summary
