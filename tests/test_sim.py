@@ -323,6 +323,52 @@ def test_lateral_push_mid_single_support_survived_by_the_qp():
     assert not fixed.summary["upright"]  # falls at 6.07 s on the default 10 ms contact
 
 
+def test_innovation_notch_is_scipys_filter_and_removes_its_band():
+    """Stepped cycle by cycle, the notch equals scipy's lfilter on the whole signal; a sinusoid at
+    its centre dies out, a constant passes; bad settings are refused."""
+    from scipy.signal import iirnotch, lfilter
+
+    from mpcwalk.sim.observer import InnovationNotch
+
+    period, frequency, quality = 0.005, 1.0, 0.3
+    rng = np.random.default_rng(3)
+    signal = rng.normal(size=(600, 2, 2))
+    notch = InnovationNotch(frequency, quality, period)
+    stepped = np.array([notch(sample) for sample in signal])
+    b, a = iirnotch(frequency, quality, fs=1.0 / period)
+    np.testing.assert_allclose(stepped, lfilter(b, a, signal, axis=0), atol=1e-12)
+    t = np.arange(4000) * period
+    for value, expected in ((np.sin(2 * np.pi * frequency * t), 0.0), (np.ones_like(t), 1.0)):
+        notch = InnovationNotch(frequency, quality, period, shape=())
+        out = np.array([notch(v) for v in value])
+        assert np.abs(out[-400:] - expected * value[-400:]).max() < 0.01
+    with pytest.raises(ParameterError, match="innovation_notch_frequency"):
+        InnovationNotch(100.0, quality, period)  # the Nyquist frequency at 5 ms
+    with pytest.raises(ParameterError, match="innovation_notch_quality"):
+        InnovationNotch(frequency, 0.0, period)
+    from mpcwalk.sim.params import ControlParameters
+
+    with pytest.raises(ParameterError, match="innovation_notch_quality"):
+        ControlParameters(innovation_notch_quality=-1.0)
+
+
+def test_measured_replanning_with_the_notch_survives_the_push_it_falls_on_without():
+    """Replanning from the measured state (gains 1) falls after the 100 N acceptance push; with the
+    innovation notch (1 Hz, Q 0.3) it survives it."""
+    from mpcwalk.sim import simulation_reference
+    from mpcwalk.sim.params import ControlParameters
+
+    reference = simulation_reference(None, None)
+    single = [phase for phase in reference.schedule.phases if phase.kind.value == "single"][1]
+    middle = (single.start_sample + single.sample_count / 2) * reference.params.sampling_period
+    pushes = Disturbances(pushes=(Push(middle, 0.0, 100.0, 0.1),))
+    notched = simulate(disturbances=pushes, control=ControlParameters.measured(
+        innovation_notch_frequency=1.0, innovation_notch_quality=0.3))
+    assert notched.summary["upright"], notched.summary
+    raw = simulate(disturbances=pushes, control=ControlParameters.measured())
+    assert not raw.summary["upright"]  # falls at 4.57 s
+
+
 def test_tracking_lag_step_response():
     """The Smith predictor's lag model against the closed form of a first-order lag."""
     from mpcwalk.sim.observer import TrackingLag

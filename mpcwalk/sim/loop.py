@@ -53,7 +53,7 @@ from ..steps.footsteps import FootstepPlan
 from ..steps.reference import zmp_reference
 from .measurement import DelayedMeasurements, measure
 from .model import build_model, mujoco_module
-from .observer import TrackingLag, drift_step
+from .observer import InnovationNotch, TrackingLag, drift_step
 from .params import ControlParameters, Disturbances, SimulationParameters
 from .recorder import Recorder
 from .result import SimulationResult
@@ -227,6 +227,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
         lag = TrackingLag(control.tracking_lag, period, com_target[:2])
         expected = lag.expected(com_target[:2], np.zeros(2))
         innovation = np.zeros((2, 2))
+        notch = InnovationNotch(control.innovation_notch_frequency, control.innovation_notch_quality,
+                                period) if control.innovation_notch_frequency > 0.0 else None
         planned_dcm = planned.com_position[:, :2] + planned.com_velocity[:, :2] / omega
         adjuster = StepAdjuster(reference, planned_dcm, omega, robot_kinematic_region(description.name),
                                 control.step_reach(params), control.step_lock_time) \
@@ -293,6 +295,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             raw = measured - expected
             filter_rate = min(1.0, period / control.innovation_filter_time) \
                 if control.innovation_filter_time > 0.0 else 1.0
+            if notch is not None:  # the band of the unmodelled sway mode removed
+                raw = notch(raw)
             innovation += filter_rate * (raw - innovation)
             observed = predicted.copy()
             observed[0] += control.position_feedback * innovation[0]

@@ -87,3 +87,48 @@ def drift_step(drift: np.ndarray, error: np.ndarray, period: float, time_constan
     if limit is not None:
         error = np.clip(error, -limit, limit)
     return np.asarray(drift, dtype=float) + (period / time_constant) * error
+
+
+class InnovationNotch:
+    r"""A notch filter on the innovation, one control cycle at a time (every channel apart).
+
+    The command-to-measurement transfer has a lightly damped sway mode that the planner's model
+    does not have: the robot rocking on its servos and its soles' contact compliance (hrp2like
+    standing on the 10 ms contact: gain 1.08 at 1 Hz, 1.29 at 2 Hz with 36 degrees of lag, 0.61 at
+    2.5 Hz; README, "Replanning from the measured state"). Fed back at gain 1 through that
+    mode, the innovation excites it and the measured loop falls even after a 1 N s push. A notch
+    filter removes the band around an unmodelled lightly damped mode from a feedback signal and
+    keeps the rest: the steady part (model errors, a push's displacement) and the fast part (a push's
+    velocity step). This is the classical treatment of a structural mode in a feedback loop
+    (Franklin, Powell and Emami-Naeini, "Feedback control of dynamic systems", section 10.2 on
+    notch compensation). The coefficients are scipy's :func:`scipy.signal.iirnotch` at the control
+    rate; the filter runs in transposed direct form II (:func:`scipy.signal.lfilter`'s).
+
+    Args:
+        frequency: Centre frequency [Hz], below the Nyquist frequency ``1 / (2 period)``.
+        quality: Quality factor ``Q`` (> 0): the -3 dB band is ``frequency / Q`` wide.
+        period: Control period [s].
+        shape: Shape of the filtered signal (``(2, 2)``: position and velocity, x and y).
+    """
+
+    def __init__(self, frequency: float, quality: float, period: float, shape: tuple[int, ...] = (2, 2)):
+        from scipy.signal import iirnotch  # noqa: PLC0415
+
+        nyquist = 0.5 / period
+        if not (math.isfinite(frequency) and 0.0 < frequency < nyquist):
+            raise ParameterError("innovation_notch_frequency", frequency,
+                                 f"a frequency in (0, {nyquist:g}) Hz (below the Nyquist frequency)")
+        if not (math.isfinite(quality) and quality > 0.0):
+            raise ParameterError("innovation_notch_quality", quality, "a finite number > 0")
+        self.b, self.a = iirnotch(frequency, quality, fs=1.0 / period)
+        self.state = np.zeros((*shape, 2))
+
+    def __call__(self, value: np.ndarray) -> np.ndarray:
+        """The filtered sample for the input sample ``value`` (the filter's state advances)."""
+        b, a, z = self.b, self.a, self.state
+        value = np.asarray(value, dtype=float)
+        out = b[0] * value + z[..., 0]
+        z[..., 0] = b[1] * value - a[1] * out + z[..., 1]
+        z[..., 1] = b[2] * value - a[2] * out
+        return out
+

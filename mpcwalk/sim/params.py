@@ -222,6 +222,11 @@ class ControlParameters:
         tracking_lag: Time constant :math:`\tau` of the first-order lag from commanded to measured
             CoM in the Smith predictor [s] (0: the measurement is expected to equal the command).
         innovation_filter_time: Time constant of a low-pass filter on the innovation [s] (0: none).
+        innovation_notch_frequency: Centre of a notch filter on the innovation [Hz] (0: none;
+            :class:`~mpcwalk.sim.observer.InnovationNotch`). With ``ControlParameters.measured(
+            innovation_notch_frequency=1.0, innovation_notch_quality=0.3)`` the loop that replans
+            from the measured state passes the closed-loop acceptance cases (README).
+        innovation_notch_quality: Its quality factor ``Q`` (> 0; the band is ``frequency / Q``).
         jerk_weight: Preview control's jerk weight :math:`R` in the closed loop, its offline
             plan included (None: the seed's 1e-6; the QP's weights are its ``QpParameters``). It
             sets the law's bandwidth: README, "closed loop".
@@ -254,6 +259,8 @@ class ControlParameters:
     com_drift_limit: float | None = 0.01
     tracking_lag: float = 0.0
     innovation_filter_time: float = 0.0
+    innovation_notch_frequency: float = 0.0
+    innovation_notch_quality: float = 0.3
     jerk_weight: float | None = None
     soft_fallback: bool = True
     step_adjustment: bool = True
@@ -266,12 +273,16 @@ class ControlParameters:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ParameterError(name, getattr(self, name), "in [0, 1]")
         for name in ("com_integral_time", "feedforward_filter_time", "com_drift_time",
-                     "tracking_lag", "innovation_filter_time", "step_zmp_margin", "step_lock_time"):
+                     "tracking_lag", "innovation_filter_time", "step_zmp_margin", "step_lock_time",
+                     "innovation_notch_frequency"):
             _positive(name, getattr(self, name), allow_zero=True)
         if self.jerk_weight is not None and not (math.isfinite(self.jerk_weight) and self.jerk_weight > 0.0):
             raise ParameterError("jerk_weight", self.jerk_weight, "a finite number > 0, or None")
         if self.com_drift_limit is not None and not self.com_drift_limit > 0.0:
             raise ParameterError("com_drift_limit", self.com_drift_limit, "a finite number > 0 [m], or None")
+        if not self.innovation_notch_quality > 0.0:
+            raise ParameterError("innovation_notch_quality", self.innovation_notch_quality,
+                                 "a finite number > 0")
         if self.com_correction not in ("model", "tracking"):
             raise ParameterError("com_correction", self.com_correction, "model or tracking")
 
