@@ -96,7 +96,8 @@ class InnovationNotch:
     does not have: the robot rocking on its servos and its soles' contact compliance (hrp2like
     standing on the 10 ms contact: gain 1.08 at 1 Hz, 1.29 at 2 Hz with 36 degrees of lag, 0.61 at
     2.5 Hz; README, "Replanning from the measured state"). Fed back at gain 1 through that
-    mode, the innovation excites it and the measured loop falls even after a 1 N s push. A notch
+    mode, the innovation excites it and the measured loop falls after a 2 N s push (1 N s on the 20 ms
+    contact with fixed footsteps). A notch
     filter removes the band around an unmodelled lightly damped mode from a feedback signal and
     keeps the rest: the steady part (model errors, a push's displacement) and the fast part (a push's
     velocity step). This is the classical treatment of a structural mode in a feedback loop
@@ -131,4 +132,3 @@ class InnovationNotch:
         z[..., 0] = b[1] * value - a[1] * out + z[..., 1]
         z[..., 1] = b[2] * value - a[2] * out
         return out
-

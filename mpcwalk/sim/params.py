@@ -224,8 +224,9 @@ class ControlParameters:
         innovation_filter_time: Time constant of a low-pass filter on the innovation [s] (0: none).
         innovation_notch_frequency: Centre of a notch filter on the innovation [Hz] (0: none;
             :class:`~mpcwalk.sim.observer.InnovationNotch`). With ``ControlParameters.measured(
-            innovation_notch_frequency=1.0, innovation_notch_quality=0.3)`` the loop that replans
-            from the measured state passes the closed-loop acceptance cases (README).
+            innovation_notch_frequency=1.0, innovation_notch_quality=0.3)`` the QP loop that
+            replans from the measured state survives the 100 N acceptance push, the heavier trunk,
+            Talos and G1 (README; preview control at the seed's R still falls).
         innovation_notch_quality: Its quality factor ``Q`` (> 0; the band is ``frequency / Q``).
         jerk_weight: Preview control's jerk weight :math:`R` in the closed loop, its offline
             plan included (None: the seed's 1e-6; the QP's weights are its ``QpParameters``). It
