@@ -47,6 +47,24 @@ WHOLE_PHASE_START_VARIABLES = 64
 
 #: DAQP's ``sense`` bits: active (used as warm start), and the lower bound for two-sided rows.
 ACTIVE, LOWER = 1, 2
+
+
+def kkt_rejection(primal: float, dual: float, complementarity: float, tolerance: float) -> str:
+    """Why a working-set answer fails its KKT check ("" when it passes; NaN residuals fail).
+
+    Args:
+        primal: Largest constraint violation.
+        dual: Relative stationarity residual.
+        complementarity: Largest distance of an active row from its bound.
+        tolerance: The bound on each of them.
+    """
+    if not dual <= tolerance:
+        return f"stationarity residual {dual:.3g} > {tolerance:g}"
+    if not primal <= tolerance:
+        return f"constraint violation {primal:.3g} > {tolerance:g}"
+    if not complementarity <= tolerance:
+        return f"active row off its bound by {complementarity:.3g} > {tolerance:g}"
+    return ""
 #: Key of the capture-point rows (``-(1 << 40) - edge``): the terminal rows keep their key.
 CAPTURE_KEY = -(1 << 40)
 
@@ -324,14 +342,7 @@ class DeviationSolver:
     def _result(self, d: np.ndarray, primal: float, dual: float, complementarity: float,
                 iterations: int, keys: np.ndarray, signs: np.ndarray) -> DeviationResult:
         """The checked result (active keys sorted): rejected if a residual exceeds the tolerance."""
-        tolerance = self.tolerance
-        reason = ""
-        if not dual <= tolerance:  # NaN fails too
-            reason = f"stationarity residual {dual:.3g} > {tolerance:g}"
-        elif not primal <= tolerance:
-            reason = f"constraint violation {primal:.3g} > {tolerance:g}"
-        elif not complementarity <= tolerance:
-            reason = f"active row off its bound by {complementarity:.3g} > {tolerance:g}"
+        reason = kkt_rejection(primal, dual, complementarity, self.tolerance)
         return DeviationResult(not reason, d, "DAQP_SOLVED", reason, iterations, keys, signs,
                                primal, dual)
 

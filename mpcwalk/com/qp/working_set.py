@@ -97,13 +97,7 @@ def _row_of_key(key, sample, steps, count, edges, period_samples, period_count,
         step, edge = key // 16 - sample, key % 16
         if edge >= edges:
             return -1
-        low, high = 0, count  # steps[:count] is sorted
-        while low < high:
-            middle = (low + high) // 2
-            if steps[middle] < step:
-                low = middle + 1
-            else:
-                high = middle
+        low = lower_bound(steps, count, step)  # steps[:count] is sorted
         if low < count and steps[low] == step:
             return low * edges + edge
         return -1
@@ -227,6 +221,32 @@ def _values_from_gram(lam, size, working, total, gram, steps, phases, count, end
 
 
 @njit(cache=True, nogil=True)
+def lower_bound(values, count, key):  # pragma: no cover - compiled
+    """First ``i < count`` with ``values[i] >= key`` in the sorted ``values[:count]`` (else ``count``)."""
+    low, high = 0, count
+    while low < high:
+        middle = (low + high) // 2
+        if values[middle] < key:
+            low = middle + 1
+        else:
+            high = middle
+    return low
+
+
+@njit(cache=True, nogil=True)
+def insert_sorted(keys, signs, count, key, sign):  # pragma: no cover - compiled
+    """Insert ``(key, sign)`` into the first ``count`` entries of ``keys`` / ``signs``, kept sorted by key.
+
+    An insertion sort: the active rows of a cycle are a handful.
+    """
+    t = count
+    while t > 0 and keys[t - 1] > key:
+        keys[t], signs[t] = keys[t - 1], signs[t - 1]
+        t -= 1
+    keys[t], signs[t] = key, sign
+
+
+@njit(cache=True, nogil=True)
 def mark_sense(lam, size, sense):  # pragma: no cover - compiled
     """DAQP's ``sense`` of the subset's rows from their multipliers: active upper, active lower, free."""
     for p in range(size):
@@ -322,12 +342,7 @@ def grow(x, lam, size, total, values, upper, lower, tolerance, check_tolerance, 
             gap = max(gap, abs(upper[r] - values[r]))
         else:
             gap = max(gap, abs(values[r] - lower[r]))
-        key, sign = keys[r], 1.0 if lam[p] > 0.0 else -1.0
-        t = active  # insertion sort: a handful of rows
-        while t > 0 and active_keys[t - 1] > key:
-            active_keys[t], active_signs[t] = active_keys[t - 1], active_signs[t - 1]
-            t -= 1
-        active_keys[t], active_signs[t] = key, sign
+        insert_sorted(active_keys, active_signs, active, keys[r], 1.0 if lam[p] > 0.0 else -1.0)
         active += 1
     residuals[0], residuals[1], residuals[2], residuals[3] = primal, dual / scale, gap, active
     return size

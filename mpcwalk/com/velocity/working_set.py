@@ -29,9 +29,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..qp.active_set import kkt_rejection
 from ..qp.daqp_backend import daqp_status
 from ..qp.kernels import FASTMATH
-from ..qp.working_set import ACTIVE, LOWER, mark_sense, stationarity
+from ..qp.working_set import ACTIVE, LOWER, insert_sorted, lower_bound, mark_sense, stationarity
 from .whitening import cholesky_factor
 
 #: Quantum of the normals in a ZMP row's key (rows of one polygon differ by far more).
@@ -130,13 +131,7 @@ def start(hessian, gradient, rows, lower, upper, tolerance, previous_keys, previ
             key = keys[r]
             if key == -1:
                 continue
-            low, high = 0, known
-            while low < high:
-                middle = (low + high) // 2
-                if previous_keys[middle] < key:
-                    low = middle + 1
-                else:
-                    high = middle
+            low = lower_bound(previous_keys, known, key)
             if low == known or previous_keys[low] != key:
                 continue
             if previous_signs[low] > 0 and upper[r] < np.inf:
@@ -209,12 +204,7 @@ def grow(x, lam, size, rows, lower, upper, tolerance, check_tolerance, keys, fac
         key = keys[r]
         if key == -1:
             continue
-        sign = 1.0 if lam[p] > 0.0 else -1.0
-        t = keyed  # insertion sort: a handful of rows
-        while t > 0 and active_keys[t - 1] > key:
-            active_keys[t], active_signs[t] = active_keys[t - 1], active_signs[t - 1]
-            t -= 1
-        active_keys[t], active_signs[t] = key, sign
+        insert_sorted(active_keys, active_signs, keyed, key, 1.0 if lam[p] > 0.0 else -1.0)
         keyed += 1
     residuals[0], residuals[1], residuals[2], residuals[3] = primal, dual / scale, gap, active
     residuals[4] = keyed
@@ -310,13 +300,7 @@ class WorkingSet:
                 iterations, 0, np.inf, np.inf
         primal, dual, gap, active = (float(residuals[0]), float(residuals[1]), float(residuals[2]),
                                      int(residuals[3]))
-        reason = ""
-        if not dual <= check_tolerance:  # NaN fails too
-            reason = f"stationarity residual {dual:.3g} > {check_tolerance:g}"
-        elif not primal <= check_tolerance:
-            reason = f"constraint violation {primal:.3g} > {check_tolerance:g}"
-        elif not gap <= check_tolerance:
-            reason = f"an active row is {gap:.3g} off its bound (complementarity)"
+        reason = kkt_rejection(primal, dual, gap, check_tolerance)
         if reason:
             return False, None, daqp_status(1), reason, iterations, active, primal, dual
         keyed = int(residuals[4])
