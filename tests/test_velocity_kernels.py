@@ -183,3 +183,36 @@ def test_rest_samples_and_one_sample_polygon_equal_the_phases_every_cycle():
     for name in ("forward", "lateral"):
         walk(COMMANDS[name], compiled=True, on_cycle=compare)
     assert checked > 20
+
+
+def test_compiled_key_steps_equal_timing_and_key_sampler_on_random_phases():
+    """The compiled key samples and coefficients (cycle_kernels.key_steps) equal the numpy
+    reference, ``KeySampler.steps_and_coefficients`` of ``Timing.phase_starts``, on random
+    timings, samples, final steps and samplings (m = 1 included: the grid alone)."""
+    from mpcwalk.com.qp.params import QpParameters
+    from mpcwalk.com.qp.sampling import KeySampler
+    from mpcwalk.com.velocity.cycle_kernels import key_capacity, key_steps
+    from mpcwalk.com.velocity.horizon import Timing
+
+    generator = np.random.default_rng(11)
+    for _ in range(400):
+        m, n = int(generator.choice([1, 2, 5, 20])), int(generator.integers(2, 17))
+        points = int(generator.integers(1, m + 1))
+        sampler = KeySampler(QpParameters(period=m * 0.005, horizon_time=n * m * 0.005,
+                                          points_per_period=points), m, n, 0.005)
+        double, single = int(generator.integers(1, 30)), int(generator.integers(1, 150))
+        start = None if generator.random() < 0.15 else int(generator.integers(0, 400))
+        final = None if generator.random() < 0.5 or start is None else int(generator.integers(1, 8))
+        sample = int(generator.integers(0, 1200))
+        timing = Timing(double, single, start, final)
+        steps, coefficients = sampler.steps_and_coefficients(
+            sample, timing.phase_starts(sample, sample + m * n))
+        capacity = key_capacity(sampler, double, single)
+        out_steps, out_coefficients = np.empty(capacity, dtype=np.int64), np.empty(capacity)
+        count = key_steps(sample, m * n, double, single, -1 if start is None else start,
+                          -1 if final is None else final, sampler.fixed_steps(),
+                          sampler.sampling_period, sampler.bounds_acceleration, out_steps,
+                          out_coefficients)
+        assert np.array_equal(out_steps[:count], steps)
+        assert np.abs(out_coefficients[:count] - coefficients).max(initial=0.0) <= 1e-12 * max(
+            1e-6, np.abs(coefficients).max(initial=0.0))

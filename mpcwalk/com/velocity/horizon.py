@@ -287,7 +287,7 @@ class HorizonPlan:
         """:meth:`centres` of a cycle, computed once per plan.
 
         ``evaluate(samples)``: what computes them (:meth:`centres` if None; the compiled
-        :func:`~mpcwalk.com.velocity.horizon_kernels.plan_centres`).
+        :func:`~mpcwalk.com.velocity.cycle_kernels.describe_arrays` hands its own).
 
         Returns:
             ``(constants, weights)`` of the ``m`` samples of its first period, then of its
@@ -318,7 +318,7 @@ class HorizonPlan:
         """``(steps, normals, offsets, weights)`` of the ZMP rows at the key ``steps``, shrunk.
 
         The shrink is ``coefficients * limit * (|n_x| + |n_y|) + margin``; the numpy reference
-        of :func:`~mpcwalk.com.velocity.horizon_kernels.plan_zmp_rows`.
+        of :func:`~mpcwalk.com.velocity.cycle_kernels.describe`.
         """
         # Every key sample's polygon, gathered from the distinct ones by row index.
         polygons, which = self.polygons(sample + np.asarray(steps))

@@ -276,30 +276,3 @@ def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
     }
     plan.polygon_cache[key] = arrays
     return arrays
-
-
-def plan_zmp_rows(plan: HorizonPlan, sample: int, steps: np.ndarray, coefficients: np.ndarray,
-                  limit: float, margin: float) -> tuple[np.ndarray, ...]:
-    """``(steps, normals, offsets, weights)`` of the ZMP rows at the key ``steps`` (shrunk)."""
-    arrays = plan_arrays(plan, sample)
-    total = len(steps) * arrays["max_rows"]
-    out_steps, out_normals = np.empty(total, dtype=np.int64), np.empty((total, 2))
-    out_offsets, out_weights = np.empty(total), np.zeros((total, plan.slot_count))
-    half_length, half_width = arrays["half"]
-    rows = zmp_rows(sample, np.asarray(steps, dtype=np.int64), np.asarray(coefficients, dtype=float),
-                    float(limit), float(margin), *arrays["timing"], arrays["yaws"],
-                    arrays["positions"], arrays["slots"], half_length, half_width,
-                    arrays["hull_normals"], arrays["hull_offsets"], arrays["hull_first"],
-                    arrays["hull_size"], 0, arrays["final_hull"], arrays["double_hulls"],
-                    out_steps, out_normals, out_offsets, out_weights)
-    return out_steps[:rows], out_normals[:rows], out_offsets[:rows], out_weights[:rows]
-
-
-def plan_centres(plan: HorizonPlan, sample: int, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`HorizonPlan.centres` at ``samples`` (none before ``sample``) by :func:`centres`."""
-    arrays = plan_arrays(plan, sample)
-    samples = np.asarray(samples, dtype=np.int64)
-    constant, weights = np.empty((len(samples), 2)), np.empty((len(samples), plan.slot_count))
-    centres(samples, *arrays["timing"], arrays["positions"], arrays["slots"],
-            arrays["standing_centre"], constant, weights)
-    return constant, weights

@@ -32,8 +32,8 @@ import numpy as np
 from ..qp.condensed import QpProblem
 from ..qp.problem import Prediction
 from ..qp.sampling import KeySampler
+from .cycle_kernels import compiles, describe_arrays
 from .horizon import HorizonPlan, foot_key
-from .horizon_kernels import plan_centres, plan_zmp_rows
 from .kernels import assemble_cycle
 from .params import KinematicRegion, VelocityQpParameters
 
@@ -123,30 +123,29 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         window_start_positions: ``(W, N, 2)`` known window-start positions [m] (none if None).
         stopping: Whether the robot stands or stops (see :class:`VelocityCycle`).
         window_headings: ``(W, N)`` headings of the windows [rad] (zeros if None).
-        compiled: ZMP rows and centres by :mod:`~mpcwalk.com.velocity.horizon_kernels` (else
-            from the plan's polygons, the numpy reference).
+        compiled: Key samples, ZMP rows, centres and rest by one call of
+            :func:`~mpcwalk.com.velocity.cycle_kernels.describe` (else the numpy reference:
+            the timing's phase starts, the sampler, the plan's polygons).
     """
     m, n = sampler.m, sampler.n
-    fine = m * n
-    starts = plan.timing.phase_starts(sample, sample + fine)
-    steps, coefficients = sampler.steps_and_coefficients(sample, starts)
-    limit = max(qp.max_com_acceleration, float(np.abs(com_state[2]).max()))
-    if compiled:
-        zmp_steps, zmp_normals, zmp_offsets, zmp_weights = plan_zmp_rows(
-            plan, sample, steps, coefficients, limit, qp.zmp_margin)
-        centre_constant, centre_weights = plan.cycle_centres(
-            sample, m, n, evaluate=lambda samples: plan_centres(plan, sample, samples))[2:]
+    if compiled and compiles(sampler):  # one call (cycle_kernels), else numpy
+        (zmp_steps, zmp_normals, zmp_offsets, zmp_weights, centre_constant, centre_weights,
+         rest_weights, rest_position, capture_normals, capture_offsets, limit) = describe_arrays(
+            plan, sample, com_state, sampler, qp.max_com_acceleration, qp.zmp_margin, stopping)
     else:
+        starts = plan.timing.phase_starts(sample, sample + m * n)
+        steps, coefficients = sampler.steps_and_coefficients(sample, starts)
+        limit = max(qp.max_com_acceleration, float(np.abs(com_state[2]).max()))
         zmp_steps, zmp_normals, zmp_offsets, zmp_weights = plan.zmp_rows(
             sample, steps, coefficients, limit, qp.zmp_margin)
         centre_constant, centre_weights = plan.cycle_centres(sample, m, n)[2:]
-    rest_weights, rest_position = np.zeros(n), np.zeros(2)
-    capture_normals, capture_offsets = np.zeros((0, 2)), np.zeros(0)
-    if stopping:
-        rest_weights, rest_position = rest_samples(plan, sample + m * np.arange(1, n + 1))
-        if rest_weights[-1]:
-            hull = plan.polygon(sample + fine)
-            capture_normals, capture_offsets = hull.normals, hull.offsets - qp.zmp_margin
+        rest_weights, rest_position = np.zeros(n), np.zeros(2)
+        capture_normals, capture_offsets = np.zeros((0, 2)), np.zeros(0)
+        if stopping:
+            rest_weights, rest_position = rest_samples(plan, sample + m * np.arange(1, n + 1))
+            if rest_weights[-1]:
+                hull = plan.polygon(sample + m * n)
+                capture_normals, capture_offsets = hull.normals, hull.offsets - qp.zmp_margin
     return VelocityCycle(
         sample, np.array(com_state, dtype=float), np.asarray(velocity_reference, dtype=float),
         centre_constant, centre_weights, zmp_steps, zmp_normals, zmp_offsets, zmp_weights,
