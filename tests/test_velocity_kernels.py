@@ -216,3 +216,36 @@ def test_compiled_key_steps_equal_timing_and_key_sampler_on_random_phases():
         assert np.array_equal(out_steps[:count], steps)
         assert np.abs(out_coefficients[:count] - coefficients).max(initial=0.0) <= 1e-12 * max(
             1e-6, np.abs(coefficients).max(initial=0.0))
+
+
+def test_compiled_two_sole_hull_equals_scipy_hull_up_to_its_first_vertex():
+    """The walker's monotone-chain hull (sole_hull.two_sole_hull_compiled) against scipy's Qhull
+    (two_sole_hull): random pairs of soles, and soles side by side or one before the other
+    (corners on an edge): the same edges in the same counter-clockwise order, to 1e-12."""
+    from mpcwalk.com.velocity.sole_hull import two_sole_hull, two_sole_hull_compiled
+    from mpcwalk.errors import FootstepError
+
+    generator = np.random.default_rng(5)
+    checked = 0
+    for trial in range(600):
+        feet = np.column_stack([generator.uniform(-1, 1, 2), generator.uniform(-1, 1, 2),
+                                generator.uniform(-np.pi, np.pi, 2)])
+        length, width = generator.uniform(0.1, 0.3), generator.uniform(0.05, 0.15)
+        if trial % 3:  # the same yaw, beside or ahead by a distance: edges through four corners
+            feet[1, 2] = feet[0, 2]
+            along = generator.uniform(-0.3, 0.3)
+            across = generator.choice([-1, 1]) * generator.uniform(0.1, 0.3)
+            if trial % 3 == 2:
+                along = 0.0
+            c, s = np.cos(feet[0, 2]), np.sin(feet[0, 2])
+            feet[1, :2] = feet[0, :2] + along * np.array([c, s]) + across * np.array([-s, c])
+        normals, offsets = two_sole_hull(feet, length, width)
+        got_normals, got_offsets = two_sole_hull_compiled(feet, length, width)
+        assert got_normals.shape == normals.shape
+        shift = int(np.argmin(np.abs(normals - got_normals[0]).sum(axis=1)))
+        assert np.abs(np.roll(normals, -shift, axis=0) - got_normals).max() < 1e-12
+        assert np.abs(np.roll(offsets, -shift) - got_offsets).max() < 1e-12
+        checked += len(normals) == 6
+    assert checked > 100  # side by side or one ahead: a hexagon
+    with pytest.raises(FootstepError, match="degenerate"):
+        two_sole_hull_compiled(np.zeros((2, 3)), 1e-14, 1e-14)

@@ -36,7 +36,7 @@ from ...geometry import rotation_2d
 from ...params import WalkingParameters
 from ...steps.footsteps import Footstep, Side
 from ...steps.reference import quintic
-from .sole_hull import two_sole_hull
+from .sole_hull import two_sole_hull_compiled
 
 
 class Phase(enum.Enum):
@@ -374,9 +374,9 @@ class HorizonPlan:
         return rows
 
     def _hull(self, first: FootRef, second: FootRef) -> SupportRows:
-        """The hull of two known soles (scipy's Qhull), made once per pair (the rows are cached)."""
+        """The hull of two known soles (compiled, sole_hull), made once per pair (the rows are cached)."""
         feet = np.array([[*foot.position, foot.yaw] for foot in (first, second)])
-        normals, offsets = two_sole_hull(feet, self.params.foot_length, self.params.foot_width)
+        normals, offsets = two_sole_hull_compiled(feet, self.params.foot_length, self.params.foot_width)
         return SupportRows(normals, offsets, np.zeros(self.slot_count))
 
     def _sole(self, foot: FootRef) -> SupportRows:
