@@ -181,7 +181,7 @@ def describe_arrays(plan: HorizonPlan, sample: int, com_state: np.ndarray, sampl
         coefficient_buffer, out_steps, out_normals, out_offsets, out_weights, constant, weights,
         rest_weights, rest_position, capture_normals, capture_offsets)
     centre_constant, centre_weights = plan.cycle_centres(sample, m, n,
-                                                         evaluate=lambda _: (constant, weights))[2:]
+                                                         evaluate=lambda: (constant, weights))[2:]
     return (out_steps[:rows], out_normals[:rows], out_offsets[:rows], out_weights[:rows],
             centre_constant, centre_weights, rest_weights, rest_position,
             capture_normals[:captured], capture_offsets[:captured], limit)

@@ -286,16 +286,16 @@ class HorizonPlan:
     def cycle_centres(self, sample: int, m: int, n: int, evaluate=None) -> tuple[np.ndarray, ...]:
         """:meth:`centres` of a cycle, computed once per plan.
 
-        ``evaluate(samples)``: what computes them (:meth:`centres` if None; the compiled
-        :func:`~mpcwalk.com.velocity.cycle_kernels.describe_arrays` hands its own).
+        ``evaluate()``: gives them (the compiled
+        :func:`~mpcwalk.com.velocity.cycle_kernels.describe_arrays`'s); :meth:`centres` if None.
 
         Returns:
             ``(constants, weights)`` of the ``m`` samples of its first period, then of its
             ``n`` MPC samples ``sample + m i``.
         """
         if self._cycle_centres is None or self._cycle_centres[0] != (sample, m, n):
-            samples = np.concatenate([sample + np.arange(m), sample + m * np.arange(1, n + 1)])
-            constant, weights = (evaluate or self.centres)(samples)
+            constant, weights = evaluate() if evaluate is not None else self.centres(
+                np.concatenate([sample + np.arange(m), sample + m * np.arange(1, n + 1)]))
             self._cycle_centres = ((sample, m, n), constant[:m], weights[:m], constant[m:], weights[m:])
         return self._cycle_centres[1:]
 

@@ -41,7 +41,7 @@ import numpy as np
 
 from ...errors import CommandError, ParameterError
 from ...params import WalkingParameters, samples_in
-from ...steps.footsteps import Footstep, standing_feet
+from ...steps.footsteps import Footstep, Side, standing_feet
 from ..qp.kernels import rollout_fine
 from ..qp.params import QpParameters
 from ..qp.problem import prediction
@@ -97,6 +97,8 @@ class VelocityWalker(Recording, WalkResults):
                             ("initial_phase_time", params.initial_time)):
             samples_in(name, value, qp.period, minimum=1)
         region.check_soles(params)
+        for side in Side:  # the region's half-planes, once per region (~50 us a side) before a cycle
+            region.halfplanes(side)
         low, high = region.lateral_interval(0.0)
         if not low - 1e-12 <= params.feet_spacing <= high + 1e-12:
             raise ParameterError("feet_spacing", params.feet_spacing,
@@ -138,6 +140,7 @@ class VelocityWalker(Recording, WalkResults):
         self.working = WorkingSet()  # the daqp working subset's buffers and warm start
         self._known_steps: list[Footstep] = []  # the supports whose FootRef is made ...
         self._known_refs: list[FootRef] = []  # ... and those FootRefs (_known_feet)
+        self._variable_refs: dict[tuple, FootRef] = {}  # FootRefs of variables (_variable_foot)
 
     # ----------------------------------------------------------------------------- commands
     @property
@@ -243,6 +246,16 @@ class VelocityWalker(Recording, WalkResults):
         self._stop_cache = (last, before, beside, landing)
         return beside, landing
 
+    def _variable_foot(self, side: Side, yaw: float, slot: int) -> FootRef:
+        """The FootRef of a footstep variable, made once per (side, yaw, slot): its key is kept."""
+        refs = self._variable_refs
+        foot = refs.get((side, yaw, slot))
+        if foot is None:
+            if len(refs) >= 1024:
+                refs.clear()
+            foot = refs[side, yaw, slot] = FootRef(side, yaw, None, slot)
+        return foot
+
     def horizon(self) -> HorizonPlan:
         """The supports of the current cycle's horizon."""
         self._update_start()
@@ -268,7 +281,7 @@ class VelocityWalker(Recording, WalkResults):
                 wanted = float(heading.at(timing.double_start(index)))
                 turn = math.remainder(wanted - previous.yaw, 2 * math.pi)
                 yaw = previous.yaw + min(max(turn, -self.region.max_turn), self.region.max_turn)
-                feet.append(FootRef(previous.side.other, yaw, None, index - len(self.supports)))
+                feet.append(self._variable_foot(previous.side.other, yaw, index - len(self.supports)))
                 index += 1
         timing = Timing(self.double, self.single, None if self.start is None else self.start + first * step,
                         None if final is None else final - first)
