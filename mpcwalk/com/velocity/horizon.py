@@ -27,7 +27,6 @@ The ZMP centring reference is the support's centre, blended with the reference's
 from __future__ import annotations
 
 import enum
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,7 +83,7 @@ class Timing:
     start: int | None
     final: int | None
 
-    @functools.cached_property
+    @property
     def step(self) -> int:
         """Samples of one step (double plus single support)."""
         return self.double + self.single

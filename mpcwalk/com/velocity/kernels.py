@@ -149,7 +149,7 @@ def assemble(jerk_hessian, alpha, beta, zmp_input, zmp_state,  # pragma: no cove
     # ZMP rows: n . (Z_s x + Z_u u) - w n . f <= offset.
     zmp_count = steps.shape[0]
     for r in range(zmp_count):
-        step = steps[r]
+        step = steps[r] - 1  # 1-based fine steps
         nx, ny = normals[r, 0], normals[r, 1]
         for j in range(n):
             value = zmp_from_input[step, j]
@@ -259,11 +259,11 @@ def assemble_cycle(builder: Any, cycle: Any) -> QpProblem:
     capture_offsets = cycle.capture_offsets if capture_count else _NO_OFFSETS
     assemble(jerk_hessian, float(alpha), float(beta), builder.zmp_input, builder.zmp_state,
              builder.velocity_input, builder.velocity_state, cycle.com_state,
-             cycle.centre_constant, np.ascontiguousarray(cycle.centre_weights),
+             cycle.centre_constant, cycle.centre_weights,
              cycle.velocity_reference, *means, float(rest), rest_weights, rest_position,
-             builder.position_input, builder.position_state, cycle.zmp_steps - 1,
+             builder.position_input, builder.position_state, cycle.zmp_steps,
              cycle.zmp_normals, builder.pred.zmp_from_input, builder.pred.zmp_from_state,
-             np.ascontiguousarray(cycle.zmp_weights), cycle.zmp_offsets,
+             cycle.zmp_weights, cycle.zmp_offsets,
              builder.acceleration_input, builder.acceleration_state,
              float(cycle.acceleration_limit), cycle.kinematic_normals, cycle.kinematic_offsets,
              cycle.kinematic_slot, cycle.kinematic_previous, builder.capture_input,

@@ -99,18 +99,20 @@ def _append(r, size, rows, lower, upper, values, factor, member, working, sense,
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def start(hessian, gradient, rows, lower, upper, tolerance, previous_keys, previous_signs, keys,
-          factor, z0, values, member, working, sense, sub_rows, sub_lower,
-          sub_upper):  # pragma: no cover - compiled
+          factor, z0, values, member, working, sense, sub_rows, sub_lower, sub_upper, sample,
+          zmp_steps, zmp_normals, period_samples, period_count):  # pragma: no cover - compiled
     """Factor ``H``, the unconstrained ``z0``, ``C z0`` and the first working subset.
 
     ``previous_keys`` (sorted) and ``previous_signs`` are the keys and multiplier signs of the
-    previous cycle's active rows; ``keys`` this cycle's (:func:`row_keys`).
+    previous cycle's active rows; ``keys`` receives this cycle's (:func:`row_keys` of the
+    cycle at ``sample``, its ZMP rows' steps and normals).
 
     Returns:
         The subset's size, or -1 if ``H`` is not positive definite.
     """
     n = hessian.shape[0]
     total = rows.shape[0]
+    row_keys(sample, zmp_steps, zmp_normals, period_samples, period_count, total, keys)
     if not cholesky_factor(hessian, factor):
         return -1
     white = np.empty(n)  # w0 = -L^{-1} g, then z0 = L^{-T} w0
@@ -213,6 +215,8 @@ def grow(x, lam, size, rows, lower, upper, tolerance, check_tolerance, keys, fac
 
 #: Status of a cycle whose unconstrained minimiser satisfies every row (DAQP not called).
 UNCONSTRAINED = "unconstrained"
+#: DAQP's status of exit flag 1.
+SOLVED = daqp_status(1)
 
 
 class WorkingSet:
@@ -236,8 +240,10 @@ class WorkingSet:
         return other
 
     def _buffers(self, variables: int, total: int) -> None:
-        if self._shape == (variables, total):
+        """Buffers for ``variables`` and at least ``total`` rows (the kernels read ``total`` rows)."""
+        if self._shape[0] == variables and self._shape[1] >= total:
             return
+        total = max(total, 2 * self._shape[1]) if self._shape[0] == variables else total
         self._shape = (variables, total)
         self.keys = np.empty(total, dtype=np.int64)
         self.factor = np.empty((variables, variables))
@@ -268,12 +274,11 @@ class WorkingSet:
         rows, lower, upper = problem.C, problem.l, problem.u
         variables, total = rows.shape[1], rows.shape[0]
         self._buffers(variables, total)
-        row_keys(cycle.sample, cycle.zmp_steps, cycle.zmp_normals, period_samples, period_count,
-                 total, self.keys)
         size = start(problem.H, problem.g, rows, lower, upper, self.tolerance, self.active_keys,
                      self.active_signs, self.keys, self.factor, self.z0, self.values,
                      self.member, self.working, self.sense, self.sub_rows, self.sub_lower,
-                     self.sub_upper)
+                     self.sub_upper, cycle.sample, cycle.zmp_steps, cycle.zmp_normals,
+                     period_samples, period_count)
         if size < 0:
             return False, None, "NOT_CONVEX", "the Hessian is not positive definite", 0, 0, np.inf, np.inf
         if size == 0:
@@ -302,8 +307,8 @@ class WorkingSet:
                                      int(residuals[3]))
         reason = kkt_rejection(primal, dual, gap, check_tolerance)
         if reason:
-            return False, None, daqp_status(1), reason, iterations, active, primal, dual
+            return False, None, SOLVED, reason, iterations, active, primal, dual
         keyed = int(residuals[4])
         self.active_keys = self.found_keys[:keyed].copy()
         self.active_signs = self.found_signs[:keyed].copy()
-        return True, self.z.copy(), daqp_status(1), "", iterations, active, primal, dual
+        return True, self.z.copy(), SOLVED, "", iterations, active, primal, dual
