@@ -249,3 +249,27 @@ def test_compiled_two_sole_hull_equals_scipy_hull_up_to_its_first_vertex():
     assert checked > 100  # side by side or one ahead: a hexagon
     with pytest.raises(FootstepError, match="degenerate"):
         two_sole_hull_compiled(np.zeros((2, 3)), 1e-14, 1e-14)
+
+
+def test_advance_samples_equals_rollout_and_heading_reference():
+    """The compiled apply (cycle_kernels.advance_samples) equals the prediction's fine rollout,
+    the states shifted by one sample and HeadingReference.at, on random states and headings."""
+    from mpcwalk.com.velocity.cycle_kernels import advance_samples
+    from mpcwalk.com.velocity.reference import HeadingReference
+
+    walker = VelocityWalker()
+    m, pred = walker.m, walker.pred
+    generator = np.random.default_rng(2)
+    for _ in range(50):
+        state, jerk = generator.normal(size=(3, 2)), generator.normal(size=(1, 2))
+        heading = HeadingReference(generator.uniform(-4, 4), generator.uniform(-1, 1),
+                                   int(generator.integers(0, 400)), 0.005)
+        sample = int(generator.integers(0, 400))
+        fine, states, headings = np.empty((m, 3, 2)), np.empty((m, 3, 2)), np.empty(m)
+        advance_samples(walker._fine_from_state, walker._fine_from_jerk, state, jerk, heading.heading,
+                        heading.rate, heading.period, heading.origin, sample, fine, states, headings)
+        expected = np.einsum("jab,bx->jax", pred.state_from_state[:m], state) + (
+            pred.state_from_input[:m, :, 0][:, :, None] * jerk[0][None, None, :])
+        assert np.abs(fine - expected).max() < 1e-12 * max(1.0, np.abs(expected).max())
+        assert np.array_equal(states, np.concatenate([state[None], fine[:-1]]))
+        assert np.array_equal(headings, heading.at(np.arange(sample, sample + m)))

@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..qp.kernels import rollout_fine
 from ..qp.params import ConstraintSampling
 from ..qp.sampling import KeySampler
 from .horizon import HorizonPlan
@@ -160,28 +161,42 @@ def describe_arrays(plan: HorizonPlan, sample: int, com_state: np.ndarray, sampl
     """
     arrays = plan_arrays(plan, sample)
     m, n, f = sampler.m, sampler.n, plan.slot_count
-    double, single, start, final, base, count = arrays["timing"]
-    keys = key_capacity(sampler, double, single)
+    keys = key_capacity(sampler, *arrays["timing"][:2])
     total = keys * arrays["max_rows"]
     key_buffer, coefficient_buffer = np.empty(keys, dtype=np.int64), np.empty(keys)
     out_steps, out_normals = np.empty(total, dtype=np.int64), np.empty((total, 2))
     out_offsets, out_weights = np.empty(total), np.zeros((total, f))
     constant, weights = np.empty((m + n, 2)), np.empty((m + n, f))
     rest_weights, rest_position = np.empty(n), np.empty(2)
-    hull_rows = int(arrays["hull_size"].max())
+    hull_rows = arrays["hull_rows"]
     capture_normals, capture_offsets = np.empty((hull_rows, 2)), np.empty(hull_rows)
-    half_length, half_width = arrays["half"]
     rows, captured, limit = describe(
         sample, m, n, sampler.sampling_period, sampler.fixed_steps(), sampler.bounds_acceleration,
-        float(max_acceleration),
-        float(margin), bool(stopping), com_state, double, single, start, final, base, count,
-        arrays["yaws"], arrays["positions"], arrays["slots"], half_length, half_width,
-        arrays["hull_normals"], arrays["hull_offsets"], arrays["hull_first"], arrays["hull_size"],
-        arrays["final_hull"], arrays["double_hulls"], arrays["standing_centre"], key_buffer,
-        coefficient_buffer, out_steps, out_normals, out_offsets, out_weights, constant, weights,
-        rest_weights, rest_position, capture_normals, capture_offsets)
+        float(max_acceleration), float(margin), bool(stopping), com_state, *arrays["plan"],
+        key_buffer, coefficient_buffer, out_steps, out_normals, out_offsets, out_weights, constant,
+        weights, rest_weights, rest_position, capture_normals, capture_offsets)
     centre_constant, centre_weights = plan.cycle_centres(sample, m, n,
                                                          evaluate=lambda: (constant, weights))[2:]
     return (out_steps[:rows], out_normals[:rows], out_offsets[:rows], out_weights[:rows],
             centre_constant, centre_weights, rest_weights, rest_position,
             capture_normals[:captured], capture_offsets[:captured], limit)
+
+
+@njit(cache=True, nogil=True)
+def advance_samples(fine_from_state, fine_from_jerk, com_state, jerk, heading, rate, period,
+                    origin, sample, fine, states, headings):  # pragma: no cover - compiled
+    """One period applied, into ``fine``, ``states`` and ``headings``.
+
+    ``fine``: the states after each sample (:func:`~mpcwalk.com.qp.kernels.rollout_fine`);
+    ``states``: those at the period's samples (``com_state`` first); ``headings``: the heading
+    reference there (:meth:`~mpcwalk.com.velocity.reference.HeadingReference.at`).
+    """
+    rollout_fine(fine_from_state, fine_from_jerk, com_state, jerk, fine)
+    m = fine.shape[0]
+    for a in range(3):
+        for axis in range(2):
+            states[0, a, axis] = com_state[a, axis]
+            for j in range(1, m):
+                states[j, a, axis] = fine[j - 1, a, axis]
+    for j in range(m):
+        headings[j] = heading + rate * period * max(sample + j - origin, 0)

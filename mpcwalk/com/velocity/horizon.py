@@ -191,10 +191,10 @@ def foot_key(foot: FootRef) -> tuple:
     """What a foot's polygon rows depend on (kept on the foot)."""
     key = foot.__dict__.get("_key")
     if key is None:
-        if foot.slot is None:
-            key = foot.side, foot.yaw, float(foot.position[0]), float(foot.position[1])
+        if foot.slot is None:  # the side by its value: an enum member hashes in Python
+            key = foot.side.value, foot.yaw, float(foot.position[0]), float(foot.position[1])
         else:
-            key = foot.side, foot.yaw, None, foot.slot
+            key = foot.side.value, foot.yaw, None, foot.slot
         object.__setattr__(foot, "_key", key)
     return key
 

@@ -226,15 +226,13 @@ def _feet_arrays(plan: HorizonPlan, base: int) -> dict:
     local = feet[base:]
     yaws = np.array([foot.yaw for foot in local], dtype=float)
     positions = np.full((len(local), 2), np.nan)
-    slots = np.full(len(local), -1, dtype=np.int64)
+    slots = np.array([-1 if foot.slot is None else foot.slot for foot in local], dtype=np.int64)
     for index, foot in enumerate(local):
         if foot.slot is None:
             positions[index] = foot.position
-        else:
-            slots[index] = foot.slot
     left, right = plan.standing
     params = plan.params
-    return {
+    arrays = {
         "timing": (timing.double, timing.single, -1 if timing.start is None else timing.start,
                    -1 if timing.final is None else timing.final, base, len(feet)),
         "yaws": yaws, "positions": positions, "slots": slots,
@@ -242,6 +240,12 @@ def _feet_arrays(plan: HorizonPlan, base: int) -> dict:
         "standing_centre": 0.5 * (left.position + right.position),
         **_hull_arrays(plan, base),
     }
+    # All of it in the order of the compiled describe's arguments (cycle_kernels.describe).
+    arrays["plan"] = (*arrays["timing"], yaws, positions, slots, *arrays["half"],
+                      *[arrays[name] for name in ("hull_normals", "hull_offsets", "hull_first",
+                                                  "hull_size", "final_hull", "double_hulls",
+                                                  "standing_centre")])
+    return arrays
 
 
 def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
@@ -266,13 +270,15 @@ def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
         if feet[index - 1].slot is None and feet[index].slot is None:
             double_hulls[index - base] = len(hulls)
             hulls.append(plan.phase_polygon(Phase.DOUBLE, index, 0.5))
-    sizes = np.array([len(h.offsets) for h in hulls], dtype=np.int64)
+    sizes, firsts = [len(h.offsets) for h in hulls], [0]
+    for size in sizes[:-1]:
+        firsts.append(firsts[-1] + size)
     arrays = {
         "hull_normals": np.concatenate([h.normals for h in hulls]),
         "hull_offsets": np.concatenate([h.offsets for h in hulls]),
-        "hull_first": np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64),
-        "hull_size": sizes, "final_hull": final_hull, "double_hulls": double_hulls,
-        "max_rows": max(_BLEND_ROWS, int(sizes.max())),
+        "hull_first": np.array(firsts, dtype=np.int64), "hull_size": np.array(sizes, dtype=np.int64),
+        "final_hull": final_hull, "double_hulls": double_hulls, "hull_rows": max(sizes),
+        "max_rows": max(_BLEND_ROWS, max(sizes)),
     }
     plan.polygon_cache[key] = arrays
     return arrays

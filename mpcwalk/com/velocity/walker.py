@@ -42,12 +42,12 @@ import numpy as np
 from ...errors import CommandError, ParameterError
 from ...params import WalkingParameters, samples_in
 from ...steps.footsteps import Footstep, Side, standing_feet
-from ..qp.kernels import rollout_fine
 from ..qp.params import QpParameters
 from ..qp.problem import prediction
 from ..qp.sampling import KeySampler
 from .bounded import Recording, StepCache, VelocityCycleRecord
 from .command import allowed_command
+from .cycle_kernels import advance_samples
 from .fallback import FINE_POINTS, side_by_side, solve_cycle
 from .horizon import FootRef, HorizonPlan, Timing
 from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
@@ -248,12 +248,12 @@ class VelocityWalker(Recording, WalkResults):
 
     def _variable_foot(self, side: Side, yaw: float, slot: int) -> FootRef:
         """The FootRef of a footstep variable, made once per (side, yaw, slot): its key is kept."""
-        refs = self._variable_refs
-        foot = refs.get((side, yaw, slot))
+        refs, key = self._variable_refs, (side is Side.LEFT, yaw, slot)  # an enum hashes in Python
+        foot = refs.get(key)
         if foot is None:
             if len(refs) >= 1024:
                 refs.clear()
-            foot = refs[side, yaw, slot] = FootRef(side, yaw, None, slot)
+            foot = refs[key] = FootRef(side, yaw, None, slot)
         return foot
 
     def horizon(self) -> HorizonPlan:
@@ -360,11 +360,12 @@ class VelocityWalker(Recording, WalkResults):
     def apply_cycle(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
         """Apply a cycle's first jerk for one MPC period and fix the footsteps whose swing begins."""
         k, m = self.sample, self.m
-        fine = np.empty((m, 3, 2))
-        rollout_fine(self._fine_from_state, self._fine_from_jerk, self.com_state, jerk[None], fine)
-        states = np.concatenate([self.com_state[None], fine[:-1]])
-        self.history.extend(states[:, 0, :], self._current_reference,
-                            self._heading_reference().at(np.arange(k, k + m)))
+        fine, states, headings = np.empty((m, 3, 2)), np.empty((m, 3, 2)), np.empty(m)
+        heading = self._heading_reference()
+        advance_samples(self._fine_from_state, self._fine_from_jerk, self.com_state, jerk[None],
+                        float(heading.heading), float(heading.rate), float(heading.period),
+                        int(heading.origin), k, fine, states, headings)
+        self.history.extend(states[:, 0, :], self._current_reference, headings)
         constant, weights = plan.cycle_centres(k, m, self.n)[:2]
         centres = constant + weights @ footsteps if weights.shape[1] else constant
         count = len(self.supports)
