@@ -273,3 +273,30 @@ def test_advance_samples_equals_rollout_and_heading_reference():
         assert np.abs(fine - expected).max() < 1e-12 * max(1.0, np.abs(expected).max())
         assert np.array_equal(states, np.concatenate([state[None], fine[:-1]]))
         assert np.array_equal(headings, heading.at(np.arange(sample, sample + m)))
+
+
+def test_compiled_describe_equals_numpy_with_one_sample_per_period():
+    """m = 1 (the MPC period the sampling period: the key samples are the MPC samples, no
+    shrink): the compiled cycle data equal the numpy reference's, standing and into the first
+    ZMP shift (a 0.1 s horizon at 5 ms)."""
+    from mpcwalk.com.velocity.params import VelocityQpParameters
+
+    walker = VelocityWalker(qp=VelocityQpParameters(period=0.005, horizon_time=0.1))
+    assert walker.m == 1
+    walker.set_velocity(0.2)
+    gaps, shifting = [], 0
+    while walker.sample < 455:
+        for fine in (False, True):
+            walker.builder.compiled = False
+            _, reference = walker.describe(fine)
+            walker.builder.compiled = True
+            plan, cycle = walker.describe(fine)
+            for field in dataclasses.fields(cycle):
+                a, b = getattr(reference, field.name), getattr(cycle, field.name)
+                if isinstance(a, np.ndarray):
+                    gaps.append(relative_gap(np.nan_to_num(a, nan=7.0), np.nan_to_num(b, nan=7.0)))
+                else:
+                    assert a == b, field.name
+            shifting += plan.timing.start is not None and walker.sample >= plan.timing.start
+        walker.advance()
+    assert shifting > 20 and max(gaps) < 1e-12
