@@ -219,13 +219,31 @@ def mujoco_survives(task: PushTask, params: WalkingParameters, steps: str, setti
     return bool(result.summary["upright"]), False
 
 
+def stepping_limits(robot: str, reference: Any, setting: PushSetting, mass: float) -> dict[str, float]:
+    """The N-step capturability limits of the case [N s], 1 and 2 steps on the walk's timing.
+
+    :func:`~mpcwalk.sim.capturability.walk_capturability_limit` with the robot's kinematic step
+    region, from the planned capture point: the largest instantaneous push any LIPM controller
+    catches with the ZMP in the supports and at most that many steps landed at the planned
+    times (stopping earlier allowed).
+    """
+    from ..body.kinematic_region import robot_kinematic_region
+    from .capturability import walk_capturability_limit
+
+    region = robot_kinematic_region(robot)
+    dcm = setting.com_position + setting.com_velocity / setting.omega
+    return {f"capturability_limit_{steps}": walk_capturability_limit(
+        reference, setting.sample, mass, setting.omega, dcm, setting.direction, region, steps) for steps in (1, 2)}
+
+
 def run_push_task(task: PushTask) -> dict[str, Any]:
     """Bisect the largest force survived in one case; one row of the study table.
 
     The row holds the case, the planned CoM state, the capture-point limits (from the CoM, the
     issue's figure, and from the capture point), the factor by which a push held for the study's
     duration may exceed them (:func:`~mpcwalk.sim.capture.finite_push_factor`), the force
-    bracket, the impulse survived and its fractions of both limits, the number of trials (and of those that
+    bracket, the impulse survived and its fractions of both limits and of the 2-step
+    capturability limit (:func:`stepping_limits`), the number of trials (and of those that
     ended with a QP without solution) and the task's wall time.
     """
     started = time.perf_counter()
@@ -235,6 +253,7 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
     setting = push_setting(reference, planned, task.phase, task.direction, config.support_index)
     mass = config.mass if config.mass is not None else robot_mass(config.robot)
     limits = setting.limits(mass)
+    limits.update(stepping_limits(config.robot, reference, setting, mass))
     duration = config.push_duration
     scale = max(limits["capture_point_limit"], limits["capture_point_limit_dcm"], 1.0)
     first = config.first_force_factor * scale / duration
@@ -264,6 +283,7 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
         "impulse_survived": impulse,
         "fraction_of_limit": fraction(limits["capture_point_limit"]),
         "fraction_of_limit_dcm": fraction(limits["capture_point_limit_dcm"]),
+        "fraction_of_capturability_2": fraction(limits["capturability_limit_2"]),
         "trials": result.evaluations, "qp_failures": qp_failures,
         "task_seconds": time.perf_counter() - started,
     }

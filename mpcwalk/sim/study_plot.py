@@ -24,7 +24,8 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
     One panel per push direction; in each, one group of bars per push time and one bar per
     generator (its height the largest impulse survived, a thin line up to the smallest that
     failed). Black ticks mark the capture-point limit ``m omega d`` from the CoM, grey ticks the
-    same limit from the capture point, dotted ticks the latter for a push held the study's duration.
+    same limit from the capture point, dotted ticks the latter for a push held the study's duration,
+    triangles the 2-step capturability limit on the walk's timing (:mod:`mpcwalk.sim.capturability`).
 
     Args:
         table: The study table (:func:`mpcwalk.sim.study.run_study`).
@@ -59,6 +60,9 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
                      label="m ω d (d from the capture point)")
         panel.hlines(dcm * limits["finite_push_factor"].to_numpy(), x - 0.45, x + 0.45, color="0.55",
                      lw=1.2, ls=":", label="the same, push held the study's duration")
+        if "capturability_limit_2" in limits:
+            panel.scatter(x, limits["capturability_limit_2"], marker="v", color="k", zorder=3,
+                          label="≤ 2 steps on the walk's timing (LIPM)")
         panel.set_xticks(x, [PHASE_LABELS.get(phase, phase) for phase in phases])
         panel.set_title(f"{direction} push")
         panel.grid(axis="y", alpha=0.3)
