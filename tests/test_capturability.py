@@ -86,3 +86,20 @@ def test_walk_limits_grow_with_steps_and_start_at_the_fixed_stance_limit():
     dcm = setting.com_position + setting.com_velocity / omega
     one = walk_capturability_limit(reference, setting.sample, MASS, omega, dcm, setting.direction, region, 1)
     assert one > 1.5 * setting.limits(MASS)["capture_point_limit_dcm"]
+
+
+def test_landing_the_next_foot_on_time_bounds_an_outward_lateral_push_below_standing():
+    # Outwards of the stance foot the swing foot cannot step (the region keeps the feet apart):
+    # a loop that lands it on time catches less than one that stays on the stance foot.
+    params = WalkingParameters(foot_length=LENGTH, foot_width=WIDTH, feet_spacing=0.19, com_height=0.814)
+    reference, planned = planned_walk(study_steps(0.19), params)
+    from mpcwalk.body.kinematic_region import robot_kinematic_region
+
+    region = robot_kinematic_region("hrp2like")
+    omega = math.sqrt(params.gravity / params.com_height)
+    setting = push_setting(reference, planned, "single_middle", "lateral")
+    dcm = setting.com_position + setting.com_velocity / omega
+    on_time = walk_capturability_limit(reference, setting.sample, MASS, omega, dcm, setting.direction, region,
+                                       1, stop_early=False)
+    staying = walk_capturability_limit(reference, setting.sample, MASS, omega, dcm, setting.direction, region, 0)
+    assert 0.0 < on_time < staying

@@ -18,7 +18,7 @@ TABLE_SUFFIXES = (".csv", ".json", ".parquet")
 
 #: Columns of the printed table (the CSV, JSON and Parquet files hold them all).
 SHOWN = ("generator", "direction", "phase", "push_time", "capture_point_limit", "capture_point_limit_dcm",
-         "impulse_survived", "fraction_of_limit", "fraction_of_limit_dcm", "trials")
+         "capturability_limit_2", "impulse_survived", "fraction_of_limit", "fraction_of_limit_dcm", "trials")
 
 
 def add_parser(commands) -> None:

@@ -202,19 +202,21 @@ def walk_stages(reference: ZmpReference, sample: int, steps: int) -> tuple[list[
 
 def walk_capturability_limit(reference: ZmpReference, sample: int, mass: float, omega: float,
                              dcm: np.ndarray, direction: np.ndarray, region: KinematicRegion,
-                             steps: int) -> float:
+                             steps: int, stop_early: bool = True) -> float:
     """The largest impulse [N s] caught in at most ``steps`` steps of the walk's timing, from a push at ``sample``.
 
     It is the largest :func:`capturability_limit` over ``0 .. steps`` new feet (N-step
     capturability is capture in N steps or fewer, Koolen et al. 2012): with 0 the robot stops
     on the support under way (the fixed-stance :math:`m \\omega d` from the capture point), with
     ``n`` it lands its next ``n`` feet at their planned times and stops on the last.
+    ``stop_early=False`` takes exactly ``steps`` (a robot that keeps the plan's step times lands
+    its next foot whatever the push: with ``steps = 1``, the bound of such a loop).
     """
     if steps < 0:
         raise ParameterError("steps", steps, "an integer >= 0")
     params = reference.params
     best = 0.0
-    for count in range(steps + 1):
+    for count in range(0 if stop_early else steps, steps + 1):
         stages, feet, final = walk_stages(reference, sample, count)
         best = max(best, capturability_limit(mass, omega, dcm, direction, stages, feet, final, region,
                                              (params.foot_length, params.foot_width)))

@@ -222,6 +222,10 @@ def mujoco_survives(task: PushTask, params: WalkingParameters, steps: str, setti
 def stepping_limits(robot: str, reference: Any, setting: PushSetting, mass: float) -> dict[str, float]:
     """The N-step capturability limits of the case [N s], 1 and 2 steps on the walk's timing.
 
+    ``capturability_limit_next_step`` lands exactly the next foot at its planned time (the bound
+    of a loop that keeps the plan's step times), ``capturability_limit_1`` and ``_2`` at most
+    one and two (stopping on the support under way allowed).
+
     :func:`~mpcwalk.sim.capturability.walk_capturability_limit` with the robot's kinematic step
     region, from the planned capture point: the largest instantaneous push any LIPM controller
     catches with the ZMP in the supports and at most that many steps landed at the planned
@@ -232,8 +236,12 @@ def stepping_limits(robot: str, reference: Any, setting: PushSetting, mass: floa
 
     region = robot_kinematic_region(robot)
     dcm = setting.com_position + setting.com_velocity / setting.omega
-    return {f"capturability_limit_{steps}": walk_capturability_limit(
-        reference, setting.sample, mass, setting.omega, dcm, setting.direction, region, steps) for steps in (1, 2)}
+    def limit(steps: int, stop_early: bool = True) -> float:
+        return walk_capturability_limit(reference, setting.sample, mass, setting.omega, dcm, setting.direction,
+                                        region, steps, stop_early)
+
+    return {"capturability_limit_next_step": limit(1, False), "capturability_limit_1": limit(1),
+            "capturability_limit_2": limit(2)}
 
 
 def run_push_task(task: PushTask) -> dict[str, Any]:
