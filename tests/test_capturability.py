@@ -62,7 +62,8 @@ def test_a_capture_point_out_of_reach_gives_zero():
     stages = [CaptureStage(0.78, SOLE)]
     feet = [NewFoot("left", 0.0, (0.0, 0.0, 0.0))]
     far = np.array([LENGTH / 2 + FORWARD * math.exp(-OMEGA * 0.78) + 0.01, 0.0])
-    assert capturability_limit(MASS, OMEGA, far, (1.0, 0.0), stages, feet, None, NARROW, (LENGTH, WIDTH)) == 0.0
+    limit = capturability_limit(MASS, OMEGA, far, (1.0, 0.0), stages, feet, None, NARROW, (LENGTH, WIDTH))
+    assert limit == 0.0
 
 
 def test_walk_limits_grow_with_steps_and_start_at_the_fixed_stance_limit():
@@ -101,5 +102,6 @@ def test_landing_the_next_foot_on_time_bounds_an_outward_lateral_push_below_stan
     dcm = setting.com_position + setting.com_velocity / omega
     on_time = walk_capturability_limit(reference, setting.sample, MASS, omega, dcm, setting.direction, region,
                                        1, stop_early=False)
-    staying = walk_capturability_limit(reference, setting.sample, MASS, omega, dcm, setting.direction, region, 0)
+    staying = walk_capturability_limit(reference, setting.sample, MASS, omega, dcm, setting.direction,
+                                       region, 0)
     assert 0.0 < on_time < staying

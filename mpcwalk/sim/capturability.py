@@ -113,7 +113,8 @@ def capturability_limit(mass: float, omega: float, dcm: np.ndarray, direction: n
     box = np.array([[half[0], half[1]], [-half[0], half[1]], [-half[0], -half[1]], [half[0], -half[1]]])
     rows, bounds = [], []
 
-    def inside(polygon: np.ndarray, point: np.ndarray, constant: np.ndarray, relative_to: slice | None) -> None:
+    def inside(polygon: np.ndarray, point: np.ndarray, constant: np.ndarray,
+               relative_to: slice | None) -> None:
         """``point @ x + constant`` (minus foot ``relative_to``) inside ``polygon``."""
         normals, offsets = halfplanes(polygon)
         for normal, bound in zip(normals, offsets, strict=True):
@@ -203,7 +204,7 @@ def walk_stages(reference: ZmpReference, sample: int, steps: int) -> tuple[list[
 def walk_capturability_limit(reference: ZmpReference, sample: int, mass: float, omega: float,
                              dcm: np.ndarray, direction: np.ndarray, region: KinematicRegion,
                              steps: int, stop_early: bool = True) -> float:
-    """The largest impulse [N s] caught in at most ``steps`` steps of the walk's timing, from a push at ``sample``.
+    """The largest impulse [N s] caught in at most ``steps`` steps on the walk's timing (push at ``sample``).
 
     It is the largest :func:`capturability_limit` over ``0 .. steps`` new feet (N-step
     capturability is capture in N steps or fewer, Koolen et al. 2012): with 0 the robot stops

@@ -236,9 +236,10 @@ def stepping_limits(robot: str, reference: Any, setting: PushSetting, mass: floa
 
     region = robot_kinematic_region(robot)
     dcm = setting.com_position + setting.com_velocity / setting.omega
+
     def limit(steps: int, stop_early: bool = True) -> float:
-        return walk_capturability_limit(reference, setting.sample, mass, setting.omega, dcm, setting.direction,
-                                        region, steps, stop_early)
+        return walk_capturability_limit(reference, setting.sample, mass, setting.omega, dcm,
+                                        setting.direction, region, steps, stop_early)
 
     return {"capturability_limit_next_step": limit(1, False), "capturability_limit_1": limit(1),
             "capturability_limit_2": limit(2)}
