@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,8 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
     generator (its height the largest impulse survived, a thin line up to the smallest that
     failed). Black ticks mark the capture-point limit ``m omega d`` from the CoM, grey ticks the
     same limit from the capture point, dotted ticks the latter for a push held the study's duration,
-    triangles the 2-step capturability limit on the walk's timing (:mod:`mpcwalk.sim.capturability`).
+    triangles the 2-step capturability limit on the walk's timing (:mod:`mpcwalk.sim.capturability`),
+    circles the limit when the next foot lands at its planned time.
 
     Args:
         table: The study table (:func:`mpcwalk.sim.study.run_study`).
@@ -63,14 +65,16 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
         if "capturability_limit_2" in limits:
             panel.scatter(x, limits["capturability_limit_2"], marker="v", color="k", zorder=3,
                           label="≤ 2 steps on the walk's timing (LIPM)")
+            panel.scatter(x, limits["capturability_limit_next_step"], marker="o", facecolors="none",
+                          edgecolors="k", zorder=3, label="next foot landed on time (LIPM)")
         panel.set_xticks(x, [PHASE_LABELS.get(phase, phase) for phase in phases])
         panel.set_title(f"{direction} push")
         panel.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("impulse [N s]")
     handles, labels = axes[0][0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="lower center", ncol=3, fontsize="small", frameon=False)
+    figure.legend(handles, labels, loc="lower center", ncol=4, fontsize="small", frameon=False)
     first = table.iloc[0]
     figure.suptitle(title or f"Largest push survived ({first['robot']}, {first['model']}, "
                     f"force held {first['push_duration']:g} s; thin line: up to the first failure)")
-    figure.tight_layout(rect=(0.0, 0.1, 1.0, 1.0))
+    figure.tight_layout(rect=(0.0, 0.05 + 0.035 * math.ceil(len(labels) / 4), 1.0, 1.0))
     return save_figure(figure, path, dpi=120)
