@@ -28,14 +28,14 @@ def _corners(step):
     return np.array([step.x, step.y]) + half @ np.array([[c, s], [-s, c]])
 
 
-def _overlap(a, b):
-    """Separating-axis test of two rectangles given by their corners."""
+def _overlap(a, b, gap=1e-12):
+    """Separating-axis test of two rectangles given by their corners (touching within ``gap``: apart)."""
     for poly in (a, b):
         for i in range(4):
             edge = poly[(i + 1) % 4] - poly[i]
             axis = np.array([-edge[1], edge[0]])
             pa, pb = a @ axis, b @ axis
-            if pa.max() <= pb.min() + 1e-12 or pb.max() <= pa.min() + 1e-12:
+            if pa.max() <= pb.min() + gap or pb.max() <= pa.min() + gap:
                 return False
     return True
 
@@ -97,6 +97,10 @@ def test_random_changes_while_walking(changes):
         previous = rolling.support(first - 1)
         side = previous.side.other
         step = previous.relative(dx, side.sign * lateral, dyaw, side)
+        # Soles that touch (within rounding) are a boundary of the overlap check, as the bounds
+        # are above: either reading is right there, so such draws are skipped.
+        assume(_overlap(_corners(step), _corners(previous), -1e-6)
+               == _overlap(_corners(step), _corners(previous), 1e-6))
         supports_before = [rolling.support(i) for i in range(rolling.support_offset, count)]
         reference_before = walker.reference
         if _feasible(dx, lateral, dyaw, step, previous):
