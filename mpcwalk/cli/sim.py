@@ -31,9 +31,10 @@ def add_parser(commands) -> None:
                      metavar=("DX", "DY", "DZ"), help="simulated trunk CoM shift [m], trunk frame")
     sim.add_argument("--open-loop", action="store_true", help="replay the planned joint trajectory")
     sim.add_argument("--stabilizer", choices=("dcm", "none"), help="stabilizer (default: none)")
-    sim.add_argument("--replan-from", choices=("plan", "measured"), default="plan",
-                     help="state the generator's law sees: its plan (with the CoM corrections) or the "
-                          "measured CoM position and velocity (default %(default)s)")
+    sim.add_argument("--replan-from", choices=("plan", "measured", "estimated"), default="plan",
+                     help="state the generator's law sees: its plan (with the CoM corrections), the "
+                          "measured CoM position and velocity, or their Kalman estimate past the "
+                          "identified sway mode (sim/observer.py SwayKalman; default %(default)s)")
     sim.add_argument("--step-adjustment", action=argparse.BooleanOptionalAction, default=True,
                      help="move the coming landings by the measured capture point (sim/stepping.py; "
                           "default on); --no-step-adjustment walks the plan's footsteps")
@@ -80,6 +81,7 @@ def command_sim(args: argparse.Namespace) -> int:
     stabilizer = StabilizerParameters(kind=args.stabilizer) if args.stabilizer else None
     stepping = {"step_adjustment": bool(args.step_adjustment)}
     control = ControlParameters.measured(**stepping) if args.replan_from == "measured" else \
+        ControlParameters.estimated(**stepping) if args.replan_from == "estimated" else \
         ControlParameters(**stepping)
     result = simulate(plan, params, robot=args.robot, generator=args.generator, open_loop=args.open_loop,
                       qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer, control=control,

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, replace
 from typing import Any
 
@@ -53,13 +54,14 @@ from ..steps.footsteps import FootstepPlan
 from ..steps.reference import zmp_reference
 from .measurement import DelayedMeasurements, measure
 from .model import build_model, mujoco_module
-from .observer import InnovationNotch, TrackingLag, drift_step
+from .observer import InnovationNotch, SwayKalman, TrackingLag, drift_step
 from .params import ControlParameters, Disturbances, SimulationParameters
 from .recorder import Recorder
 from .result import SimulationResult
 from .setup import default_plan, robot_walking_parameters
 from .stabilizer import DcmStabilizer, StabilizerParameters
 from .stepping import StepAdjuster
+from .sway import identify_sway
 from .tracking import InverseDynamics, WholeBodyTracker
 
 #: QP back end of the loop when no QP settings are given (daqp with a persistent model: the
@@ -157,7 +159,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
              disturbances: Disturbances | None = None,
              stabilizer: StabilizerParameters | None = None, control: ControlParameters | None = None,
              wholebody: WholeBodyParameters | None = None, progress: bool = False,
-             fit_to_robot: bool = True) -> SimulationResult:
+             fit_to_robot: bool = True,
+             command_excitation: Callable[[float], np.ndarray] | None = None) -> SimulationResult:
     """Walk a footstep plan in MuJoCo, closed loop (or open loop), with disturbances.
 
     Args:
@@ -176,6 +179,9 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
         wholebody: Whole-body IK weights.
         progress: Show a tqdm progress bar.
         fit_to_robot: Fit ``params`` to the robot (False: use them as they are).
+        command_excitation: ``t -> (2,)`` offset added to the IK's CoM target at the command's
+            time ``t`` [m] (closed loop only; for identifying the command-to-measurement
+            transfer, :mod:`mpcwalk.sim.sway`). None: none.
 
     Returns:
         The record and its summary (:class:`~mpcwalk.sim.result.SimulationResult`).
@@ -227,6 +233,12 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
         lag = TrackingLag(control.tracking_lag, period, com_target[:2])
         expected = lag.expected(com_target[:2], np.zeros(2))
         innovation = np.zeros((2, 2))
+        kalman = None
+        if control.observer == "kalman":  # the sway mode identified once per robot and ground
+            models = identify_sway(description.name, sim.timestep, sim.friction, sim.contact_time_constant)
+            kalman = SwayKalman(models, period, com_target[:2], control.kalman_sway_excitation,
+                                control.kalman_offset_acceleration, control.kalman_position_noise,
+                                control.kalman_velocity_noise)
         notch = InnovationNotch(control.innovation_notch_frequency, control.innovation_notch_quality,
                                 period) if control.innovation_notch_frequency > 0.0 else None
         planned_dcm = planned.com_position[:, :2] + planned.com_velocity[:, :2] / omega
@@ -292,7 +304,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             # The innovation: what the commands do not explain (Smith's predictor). The expectation
             # follows the generator's command without the corrections, which act on what they
             # remove from it.
-            raw = measured - expected
+            raw = measured - expected if kalman is None else kalman.offset(measured)
             filter_rate = min(1.0, period / control.innovation_filter_time) \
                 if control.innovation_filter_time > 0.0 else 1.0
             if notch is not None:  # the band of the unmodelled sway mode removed
@@ -310,7 +322,11 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             zmp_command = stab.last_zmp_command
             predicted = state.com_state.copy()
             com_target = np.array([*(predicted[0] + offset[0] - correction - drift), params.com_height])
+            if command_excitation is not None:
+                com_target[:2] += command_excitation(reading.time + period)
             expected = lag.expected(predicted[0] + offset[0], predicted[1] + offset[1])
+            if kalman is not None:
+                kalman.command(predicted[0] + offset[0])
             t_generator = time.perf_counter()
             try:
                 q_next = tracker.step(k + 1, com_target)

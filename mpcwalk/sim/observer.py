@@ -132,3 +132,123 @@ class InnovationNotch:
         z[..., 0] = b[1] * value - a[1] * out + z[..., 1]
         z[..., 1] = b[2] * value - a[2] * out
         return out
+
+
+class SwayKalman:
+    r"""The LIPM-state offset estimated past the sway mode: a steady-state Kalman filter.
+
+    Per horizontal axis the measured CoM position and velocity are modelled as
+
+    .. math::
+
+        y_k = \underbrace{G(c)_k}_{\text{commands}} + \underbrace{C_\xi \xi_k}_{\text{sway}}
+              + \underbrace{d_k}_{\text{offset}} + v_k,
+
+    - :math:`G(c)`: the identified sway transfer (:class:`~mpcwalk.sim.sway.SwayModel`) driven by
+      the commands sent, computed exactly (no uncertainty): the measurement the commands predict,
+      the Smith predictor's model (Smith 1957) with the sway mode in it;
+    - :math:`\xi`: the same mode excited by what the commands do not explain (a push, an impact),
+      :math:`\xi_{k+1} = \Phi \xi_k + \Gamma w^\xi_k`, :math:`w^\xi` white of standard deviation
+      ``sway_excitation`` [m] as a command-equivalent input held over a period;
+    - :math:`d = (d_p, d_v)`: the offset of the robot's cart-table state from the generator's
+      (a model error, a push's displacement and velocity), a discrete white-noise-acceleration
+      model :math:`d_{k+1} = [[1, T], [0, 1]] d_k + [T^2/2, T]^T w^d_k`, :math:`w^d` of standard
+      deviation ``offset_acceleration`` [m/s²] (Bar-Shalom, Li and Kirubarajan, "Estimation with
+      applications to tracking and navigation", 2001, section 6.3.2);
+    - :math:`v`: measurement noise (position, velocity), standing for the sway model's error.
+
+    The filter is Kalman's (R. E. Kalman, "A new approach to linear filtering and prediction
+    problems", J. Basic Eng. 82, 1960) at its steady state: the a-priori covariance :math:`P`
+    solves the discrete algebraic Riccati equation (:func:`scipy.linalg.solve_discrete_are` of
+    :math:`(\Phi^T, C^T, Q, R)`), the gain is :math:`L = P C^T (C P C^T + R)^{-1}`, and each cycle
+    :math:`\hat x \leftarrow \hat x + L (r - C \hat x)` on the residual :math:`r = y - G(c)`, then
+    :math:`\hat x \leftarrow A \hat x`. The estimate handed to the generator is the offset
+    :math:`\hat d`: added to the generator's own state it is the LIPM state the generator replans
+    from, the sway of the servos and soles left out (it is no cart-table motion), as Kajita's
+    and Caron's stabilizers treat the measured CoM through a model of the robot's compliance
+    (Kajita et al., "Biped walking stabilization based on linear inverted pendulum tracking",
+    IROS 2010).
+
+    Args:
+        models: The sway models of the x and y axes.
+        period: Control period :math:`T` [s].
+        start: ``(2,)`` CoM at rest at the start [m].
+        sway_excitation: Standard deviation of :math:`w^\xi` [m].
+        offset_acceleration: Standard deviation of :math:`w^d` [m/s²].
+        position_noise: Standard deviation of the position measurement's :math:`v` [m].
+        velocity_noise: Standard deviation of the velocity measurement's :math:`v` [m/s].
+    """
+
+    def __init__(self, models, period: float, start: np.ndarray, sway_excitation: float,
+                 offset_acceleration: float, position_noise: float, velocity_noise: float):
+        from scipy.linalg import solve_discrete_are  # noqa: PLC0415
+
+        for name, value in (("kalman_sway_excitation", sway_excitation),
+                            ("kalman_offset_acceleration", offset_acceleration)):
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(name, value, "a finite number >= 0")
+        for name, value in (("kalman_position_noise", position_noise),
+                            ("kalman_velocity_noise", velocity_noise)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ParameterError(name, value, "a finite number > 0")
+        self.commands = []  # per axis: (F, G, H, J, state) of the commands' response
+        self.filters = []  # per axis: (A, C, L, estimate)
+        start = np.asarray(start, dtype=float)
+        for axis, model in enumerate(models):
+            f, g, h, j = model.discrete(period)
+            # at rest on the start: xi = -A^{-1} B c (unit static gain: C xi + D c = c)
+            a, b, _, _ = model.continuous()
+            state = np.r_[np.linalg.solve(a, -b[:, 0] * start[axis]), start[axis]]
+            self.commands.append([f, g, h, j, state])
+            a_matrix, c_matrix, q = self.model_matrices(model, period, sway_excitation,
+                                                        offset_acceleration)
+            r = np.diag([position_noise**2, velocity_noise**2])
+            p = solve_discrete_are(a_matrix.T, c_matrix.T, q, r)
+            gain = p @ c_matrix.T @ np.linalg.inv(c_matrix @ p @ c_matrix.T + r)
+            self.filters.append([a_matrix, c_matrix, gain, np.zeros(len(a_matrix))])
+        self.expected = np.array([start, np.zeros(2)])  # at rest on the start
+
+    @staticmethod
+    def model_matrices(model, period: float, sway_excitation: float,
+                       offset_acceleration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, C, Q)`` of the residual's model (class docstring): states ``(xi, d_p, d_v)``."""
+        from scipy.linalg import expm  # noqa: PLC0415
+
+        a, b, c, _ = model.continuous()
+        n = a.shape[0]
+        block = np.zeros((n + 1, n + 1))
+        block[:n, :n], block[:n, n:] = a, b
+        step = expm(block * period)
+        phi, gamma = step[:n, :n], step[:n, n]
+        a_matrix = np.zeros((n + 2, n + 2))
+        a_matrix[:n, :n] = phi
+        a_matrix[n:, n:] = [[1.0, period], [0.0, 1.0]]
+        c_matrix = np.zeros((2, n + 2))
+        c_matrix[0, :n], c_matrix[1, :n] = c[0], (c @ a)[0]
+        c_matrix[0, n], c_matrix[1, n + 1] = 1.0, 1.0
+        noise = np.zeros((n + 2, 2))
+        noise[:n, 0] = sway_excitation * gamma
+        noise[n:, 1] = offset_acceleration * np.array([period**2 / 2, period])
+        return a_matrix, c_matrix, noise @ noise.T
+
+    def offset(self, measured: np.ndarray) -> np.ndarray:
+        """``(2, 2)`` the filtered offset :math:`\\hat d` (position, velocity rows; x, y columns).
+
+        Args:
+            measured: ``(2, 2)`` the measured CoM position and velocity of this sample.
+        """
+        residual = np.asarray(measured, dtype=float) - self.expected
+        out = np.empty((2, 2))
+        for axis, entry in enumerate(self.filters):
+            a_matrix, c_matrix, gain, estimate = entry
+            estimate = estimate + gain @ (residual[:, axis] - c_matrix @ estimate)
+            out[:, axis] = estimate[-2:]
+            entry[3] = a_matrix @ estimate
+        return out
+
+    def command(self, command: np.ndarray) -> None:
+        """Advance the commands' response by the command ``(2,)`` sent this cycle [m]."""
+        for axis, entry in enumerate(self.commands):
+            f, g, h, j, state = entry
+            self.expected[:, axis] = h @ state + j * command[axis]
+            entry[4] = f @ state + g * command[axis]

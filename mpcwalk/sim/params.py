@@ -192,11 +192,20 @@ class ControlParameters:
     the measurement, a steady offset between command and measurement is not integrated cycle
     after cycle (which made the earlier gain-1 loop diverge within 2 s).
 
-    The defaults (gains 0, :meth:`measured` for gains 1) leave the generator on its plan and bring
-    the measured CoM where the plan wants it through the model-error correction and the drift
-    integral: on the 20 ms contact, every gain-1 variant measured falls under the 100 N push, on
-    Talos and G1, and on the default 10 ms contact with step adjustment it still falls under the
-    push and with the heavier trunk (README, "closed loop"), so it is not the default.
+    With ``observer = "kalman"`` (:meth:`estimated`) the innovation is replaced by the offset
+    :math:`\hat d` that a steady-state Kalman filter estimates past the robot's identified sway
+    mode (:class:`~mpcwalk.sim.observer.SwayKalman`, :mod:`mpcwalk.sim.sway`): the generator
+    replans from its state plus that estimate of the LIPM state's offset.
+
+    The defaults (gains 0; :meth:`measured` and :meth:`estimated` for gains 1) leave the generator
+    on its plan and bring the measured CoM where the plan wants it through the model-error
+    correction and the drift integral. Raw (:meth:`measured`), replanning from the measured state
+    falls on the default 10 ms contact under the 100 N push, with the heavier trunk, on G1 and with
+    preview control. From the Kalman estimate (:meth:`estimated`) the QP loop and preview control
+    pass the default walk, the heavier trunk and Talos, and the QP loop passes the 100 N push and
+    G1; preview control still falls on G1 and after the 100 N push, and the QP loop falls at
+    140 N, which the default loop survives (README, "Replanning from the measured state"). So it
+    is not the default.
 
     Attributes:
         position_feedback: Gain :math:`g_p` on the CoM position innovation, in ``[0, 1]``.
@@ -247,6 +256,17 @@ class ControlParameters:
         step_zmp_margin: The ankle's ZMP may move up to the stance sole's edges less this
             margin [m] before the step moves (:meth:`step_reach`).
         step_lock_time: No move when the coming touchdown is nearer than this [s].
+        observer: What the gains multiply: ``"lag"``, the innovation against
+            :class:`~mpcwalk.sim.observer.TrackingLag` (optionally notched and low-passed), or
+            ``"kalman"``, the offset estimated by :class:`~mpcwalk.sim.observer.SwayKalman` on
+            the sway mode identified for the robot and ground (:func:`mpcwalk.sim.sway.identify_sway`,
+            one standing simulation of 22 s, cached per process).
+        kalman_sway_excitation: Its sway mode's excitation, standard deviation [m].
+        kalman_offset_acceleration: Its offset's white acceleration, standard deviation [m/s²].
+            It sets the filter's bandwidth: the default 1e-3 keeps it below the sway mode
+            (0.5 m/s², tried first, falls on the 100 N push; README).
+        kalman_position_noise: Its position measurement noise, standard deviation [m].
+        kalman_velocity_noise: Its velocity measurement noise, standard deviation [m/s].
     """
 
     position_feedback: float = 0.0
@@ -267,6 +287,11 @@ class ControlParameters:
     step_adjustment: bool = True
     step_zmp_margin: float = 0.03
     step_lock_time: float = 0.1
+    observer: str = "lag"
+    kalman_sway_excitation: float = 2e-4
+    kalman_offset_acceleration: float = 0.001
+    kalman_position_noise: float = 5e-4
+    kalman_velocity_noise: float = 5e-3
 
     def __post_init__(self) -> None:
         check_finite(self)
@@ -284,6 +309,12 @@ class ControlParameters:
         if not self.innovation_notch_quality > 0.0:
             raise ParameterError("innovation_notch_quality", self.innovation_notch_quality,
                                  "a finite number > 0")
+        if self.observer not in ("lag", "kalman"):
+            raise ParameterError("observer", self.observer, "lag or kalman")
+        for name in ("kalman_sway_excitation", "kalman_offset_acceleration"):
+            _positive(name, getattr(self, name), allow_zero=True)
+        for name in ("kalman_position_noise", "kalman_velocity_noise"):
+            _positive(name, getattr(self, name))
         if self.com_correction not in ("model", "tracking"):
             raise ParameterError("com_correction", self.com_correction, "model or tracking")
 
@@ -299,3 +330,11 @@ class ControlParameters:
                   "com_drift_time": 0.0}
         values.update(changes)
         return cls(**values)
+
+    @classmethod
+    def estimated(cls, **changes: float) -> ControlParameters:
+        """The loop that replans from the Kalman estimate (:class:`~mpcwalk.sim.observer.SwayKalman`).
+
+        Gains 1 on the filter's offset, no correction nor drift integral (:meth:`measured`).
+        """
+        return cls.measured(**{"observer": "kalman", **changes})

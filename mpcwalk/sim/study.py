@@ -49,13 +49,15 @@ from .sweep import run_sweep
 MODEL_GENERATORS = {"mujoco": ("open-loop", "preview", "qp"), "lipm": ("fixed-stance",)}
 
 #: Controllers a study runs when named (``--generators``) but not by default: the closed loops that
-#: replan from the measured state (``-measured``, :meth:`~mpcwalk.sim.params.ControlParameters.measured`),
+#: replan from the measured state (``-measured``, :meth:`~mpcwalk.sim.params.ControlParameters.measured`)
+#: or from its Kalman estimate (``-estimated``, :meth:`~mpcwalk.sim.params.ControlParameters.estimated`),
 #: those that keep the plan's footsteps (``-fixed``, step adjustment off), and the explicit names of
 #: the loops that move them by the measured capture point (``-stepping``, :mod:`mpcwalk.sim.stepping`;
 #: the default, so ``qp-stepping`` is ``qp``).
 EXTRA_GENERATORS = {"mujoco": ("qp-fixed", "preview-fixed", "qp-measured", "preview-measured",
                                "qp-measured-fixed", "preview-measured-fixed", "qp-stepping",
-                               "preview-stepping", "qp-measured-stepping"), "lipm": ()}
+                               "preview-stepping", "qp-measured-stepping", "qp-estimated",
+                               "preview-estimated"), "lipm": ()}
 
 
 def generator_control(name: str) -> tuple[str, Any]:
@@ -64,7 +66,8 @@ def generator_control(name: str) -> tuple[str, Any]:
     ``name`` is ``open-loop``, ``qp``, ``qp-fixed``, ``qp-measured-stepping``, ...; the second value
     is a :class:`~mpcwalk.sim.params.ControlParameters`.
 
-    The suffixes: ``measured`` replans from the measured state; ``fixed`` turns step adjustment
+    The suffixes: ``measured`` replans from the measured state, ``estimated`` from its Kalman
+    estimate past the sway mode (:class:`~mpcwalk.sim.observer.SwayKalman`); ``fixed`` turns step adjustment
     off, ``stepping`` names it on (the default).
     """
     from .params import ControlParameters
@@ -75,6 +78,7 @@ def generator_control(name: str) -> tuple[str, Any]:
     stepping = {"step_adjustment": False} if "fixed" in options else \
         {"step_adjustment": True} if "stepping" in options else {}
     control = ControlParameters.measured(**stepping) if "measured" in options else \
+        ControlParameters.estimated(**stepping) if "estimated" in options else \
         ControlParameters(**stepping)
     return generator, control
 

@@ -1,0 +1,62 @@
+"""The README's table of replanning from the Kalman estimate: python docs/sim_estimator.py (about 4 min).
+
+The loop replans from the offset that :class:`mpcwalk.sim.observer.SwayKalman` estimates past the
+identified sway mode (``ControlParameters.estimated()``, gains 1), beside the default loop (gains 0,
+model-error correction and drift integral), both with step adjustment on the default 10 ms contact;
+hrp2like unless said. It prints the identified sway models first.
+"""
+
+from __future__ import annotations
+
+from sim_cases import acceptance_setting
+
+from mpcwalk.sim import Disturbances, Push, SimulationParameters, simulate
+from mpcwalk.sim.params import ControlParameters
+from mpcwalk.sim.sway import identify_sway
+
+
+def cell(result) -> str:
+    s = result.summary
+    if not s["upright"]:
+        return f"falls at {s['fall_time']:.2f} s"
+    moves = len(s.get("step_adjustments") or ())
+    text = f"{s['com_error_final'] * 1e3:.1f} mm"
+    if moves:
+        text += f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan, {moves} moves)"
+    return text
+
+
+def main() -> None:
+    sim = SimulationParameters()
+    for robot in ("hrp2like", "talos", "g1"):
+        models = identify_sway(robot, sim.timestep, sim.friction, sim.contact_time_constant)
+        print(robot, " ".join(f"{axis}: poles {m.pole_frequency:.2f} Hz zeta {m.pole_damping:.3f}, "
+                              f"zeros {m.zero_frequency:.2f} Hz zeta {m.zero_damping:.3f}, lag "
+                              f"{m.lag * 1e3:.1f} ms;" for axis, m in zip("xy", models)))
+    middle, push, straight, heavy = acceptance_setting()
+
+    def pushed(force: float) -> Disturbances:
+        return Disturbances(pushes=(Push(middle, 0.0, force, 0.1),))
+
+    cases = [("default walk, QP", {}), ("default walk, preview", {"generator": "preview"}),
+             ("straight walk, trunk +10 % and CoM +2 cm, QP", {"plan": straight, "disturbances": heavy}),
+             ("same, preview", {"plan": straight, "disturbances": heavy, "generator": "preview"}),
+             ("lateral push 100 N 0.1 s mid single support, QP", {"disturbances": push}),
+             ("same push, preview", {"disturbances": push, "generator": "preview"}),
+             ("same push, 120 N, QP", {"disturbances": pushed(120.0)}),
+             ("same push, 140 N, QP", {"disturbances": pushed(140.0)}),
+             ("same push, 160 N, QP", {"disturbances": pushed(160.0)}),
+             ("Talos default walk, QP", {"robot": "talos"}),
+             ("Talos default walk, preview", {"robot": "talos", "generator": "preview"}),
+             ("G1 default walk, QP", {"robot": "g1"}),
+             ("G1 default walk, preview", {"robot": "g1", "generator": "preview"})]
+    print("| case | from the Kalman estimate | default loop |")
+    print("| --- | ---: | ---: |")
+    for name, kwargs in cases:
+        estimated = simulate(control=ControlParameters.estimated(), **kwargs)
+        default = simulate(control=ControlParameters(), **kwargs)
+        print(f"| {name} | {cell(estimated)} | {cell(default)} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
