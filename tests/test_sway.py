@@ -20,7 +20,10 @@ def _commands(count, seed=0):
     return np.cumsum(rng.normal(0.0, 5e-4, count))
 
 
-@pytest.mark.parametrize("model", [MODEL, SwayModel(1.3, 0.08, 1.4, 0.08, 0.0)])
+TWO_MODES = SwayModel(1.67, 0.13, 2.59, 0.21, 0.002, sections=((3.72, 0.15, 6.4, 0.05),))
+
+
+@pytest.mark.parametrize("model", [MODEL, SwayModel(1.3, 0.08, 1.4, 0.08, 0.0), TWO_MODES])
 def test_discrete_model_equals_a_continuous_rollout_of_the_ramped_command(model):
     """The discrete sway model's position and velocity equal scipy's lsim of G(s) driven by the
     command ramped over each period (lsim interpolates its input linearly between samples)."""
@@ -62,6 +65,21 @@ def test_fit_recovers_the_model_from_its_response():
     fitted = fit_sway(lines, MODEL.response(lines, PERIOD)[:, 0], PERIOD)
     for name in ("pole_frequency", "pole_damping", "zero_frequency", "zero_damping", "lag"):
         assert getattr(fitted, name) == pytest.approx(getattr(MODEL, name), rel=1e-3, abs=1e-6)
+    assert fitted.sections == ()
+
+
+def test_fit_with_two_sections_matches_a_two_mode_response():
+    """A response with a second mode (G1's lateral kind: 1.7 Hz and 3.7 Hz): the two-section fit
+    matches it at every line to 1e-3 and divides the one-section fit's error."""
+    truth = TWO_MODES
+    lines = excitation_lines(1)
+    response = truth.response(lines, PERIOD)[:, 0]
+    one = fit_sway(lines, response, PERIOD)
+    two = fit_sway(lines, response, PERIOD, sections=2)
+    assert len(two.sections) == 1
+    error_two = np.abs(two.response(lines, PERIOD)[:, 0] - response)
+    error_one = np.abs(one.response(lines, PERIOD)[:, 0] - response)
+    assert error_two.max() < 1e-3 < error_one.max()
 
 
 def test_excitation_lines_interleave():

@@ -47,6 +47,8 @@ BASE_FREQUENCY = 0.1
 TOP_FREQUENCY = 4.0
 #: Amplitude of the multisine per axis, root mean square [m].
 EXCITATION_RMS = 0.0007
+#: A second pole and zero pair is kept when it divides the fit's squared error by more than this.
+SECTION_GAIN = 4.0
 #: Simulated standing time of one identification [s]: 1 s ramp, 1 s settling, two periods.
 IDENTIFICATION_TIME = 2.0 + 2.0 / BASE_FREQUENCY
 
@@ -61,6 +63,9 @@ class SwayModel:
         zero_frequency: :math:`\omega_z / 2\pi` [Hz].
         zero_damping: :math:`\zeta_z`.
         lag: :math:`\tau` [s].
+        static_gain: :math:`G(0)` (1: the robot stands where it is commanded).
+        sections: Further pole and zero pairs ``(pole_frequency, pole_damping, zero_frequency,
+            zero_damping)``, each a factor of :math:`G` of the first pair's form.
     """
 
     pole_frequency: float
@@ -68,24 +73,36 @@ class SwayModel:
     zero_frequency: float
     zero_damping: float
     lag: float
+    static_gain: float = 1.0
+    sections: tuple[tuple[float, float, float, float], ...] = ()
 
     def __post_init__(self) -> None:
-        for name in ("pole_frequency", "zero_frequency"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0.0):
-                raise ParameterError(name, getattr(self, name), "a finite frequency > 0 Hz")
-        for name in ("pole_damping", "zero_damping", "lag"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
-                raise ParameterError(name, getattr(self, name), "a finite number >= 0")
-        if self.pole_damping == 0.0:
-            raise ParameterError("pole_damping", self.pole_damping, "> 0 (a stable mode)")
+        object.__setattr__(self, "sections", tuple(tuple(float(v) for v in s) for s in self.sections))
+        for section in ((self.pole_frequency, self.pole_damping, self.zero_frequency,
+                         self.zero_damping), *self.sections):
+            if len(section) != 4:
+                raise ParameterError("sections", section, "four numbers: pole Hz, damping, zero Hz, damping")
+            for name, value in zip(("pole_frequency", "pole_damping", "zero_frequency", "zero_damping"),
+                                   section):
+                if not (math.isfinite(value) and value >= 0.0):
+                    raise ParameterError(name, value, "a finite number >= 0")
+                if value == 0.0 and name != "zero_damping":
+                    raise ParameterError(name, value, "> 0 (a stable mode at a frequency > 0)")
+        if not (math.isfinite(self.lag) and self.lag >= 0.0):
+            raise ParameterError("lag", self.lag, "a finite number >= 0 s")
+        if not (math.isfinite(self.static_gain) and self.static_gain > 0.0):
+            raise ParameterError("static_gain", self.static_gain, "a finite number > 0")
 
     def continuous(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(A, B, C, D)`` of :math:`G(s)` (controller canonical form, :func:`scipy.signal.tf2ss`)."""
         from scipy.signal import tf2ss  # noqa: PLC0415
 
-        wp, wz = 2.0 * math.pi * self.pole_frequency, 2.0 * math.pi * self.zero_frequency
-        numerator = (wp / wz) ** 2 * np.array([1.0, 2.0 * self.zero_damping * wz, wz**2])
-        denominator = np.polymul([1.0, 2.0 * self.pole_damping * wp, wp**2], [self.lag, 1.0])
+        numerator, denominator = np.array([self.static_gain]), np.array([self.lag, 1.0])
+        for fp, zp, fz, zz in ((self.pole_frequency, self.pole_damping, self.zero_frequency,
+                                self.zero_damping), *self.sections):
+            wp, wz = 2.0 * math.pi * fp, 2.0 * math.pi * fz
+            numerator = np.polymul(numerator, (wp / wz) ** 2 * np.array([1.0, 2.0 * zz * wz, wz**2]))
+            denominator = np.polymul(denominator, [1.0, 2.0 * zp * wp, wp**2])
         return tf2ss(numerator, np.trim_zeros(denominator, "f"))
 
     def discrete(self, period: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -136,32 +153,51 @@ class SwayModel:
         return out
 
 
-def fit_sway(frequencies: np.ndarray, response: np.ndarray, period: float) -> SwayModel:
+def fit_sway(frequencies: np.ndarray, response: np.ndarray, period: float, sections: int = 1) -> SwayModel:
     """The :class:`SwayModel` whose position response best fits ``response`` (least squares).
+
+    The static gain stays 1: a translation of the command with the feet translates the robot
+    (the standing identification's 2-9 % above 1 at 0.2 Hz is the soles' compliance relative to
+    feet that stay put, which a walk's progress does not have). With ``sections = 2`` a second
+    pole and zero pair starts at the frequency of the first fit's largest error and is kept only
+    if it divides the squared error by more than :data:`SECTION_GAIN`.
 
     Args:
         frequencies: ``(F,)`` frequencies [Hz].
         response: ``(F,)`` measured position (sample ``k + 1``) over command (sample ``k``), complex.
         period: Control period [s].
+        sections: Number of pole and zero pairs (1 or 2).
     """
     from scipy.optimize import least_squares  # noqa: PLC0415
 
     frequencies = np.asarray(frequencies, dtype=float)
     response = np.asarray(response, dtype=complex)
 
+    def model(p: np.ndarray) -> SwayModel:
+        p = [float(v) for v in p]
+        rest = tuple(tuple(p[5 + 4 * i:9 + 4 * i]) for i in range((len(p) - 5) // 4))
+        return SwayModel(*p[:5], sections=rest)
+
     def residual(p: np.ndarray) -> np.ndarray:
-        error = SwayModel(*p).response(frequencies, period)[:, 0] - response
+        error = model(p).response(frequencies, period)[:, 0] - response
         return np.r_[error.real, error.imag]
 
     best = None
     low, high = [0.05, 1e-3, 0.05, 0.0, 0.0], [20.0, 2.0, 20.0, 2.0, 0.1]
     peak = float(frequencies[np.argmax(np.abs(response))])  # a start at the largest gain
     for start in (peak, 1.0, 2.0, 3.0):
-        guess = [start, 0.1, 1.2 * start, 0.1, 0.005]
-        solution = least_squares(residual, guess, bounds=(low, high))
+        solution = least_squares(residual, [start, 0.1, 1.2 * start, 0.1, 0.005], bounds=(low, high))
         if best is None or solution.cost < best.cost:
             best = solution
-    return SwayModel(*(float(v) for v in best.x))
+    if sections >= 2:
+        error = np.abs(model(best.x).response(frequencies, period)[:, 0] - response)
+        start = float(frequencies[np.argmax(error)])
+        guess = np.r_[best.x, start, 0.1, 1.2 * start, 0.1]
+        second = least_squares(residual, guess, bounds=(low + [0.05, 1e-3, 0.05, 0.0],
+                                                        high + [20.0, 2.0, 20.0, 2.0]))
+        if second.cost * SECTION_GAIN < best.cost:
+            best = second
+    return model(best.x)
 
 
 def excitation_lines(axis: int) -> np.ndarray:
@@ -233,5 +269,5 @@ def identify_sway(robot: str, timestep: float, friction: float,
         # the command of row k reaches the measurement of row k + 1
         response = measured_response(result.time[1:], result.com_commanded[:-1, axis],
                                      result.com_measured[1:, axis], lines, period)
-        models.append(fit_sway(lines, response, period))
+        models.append(fit_sway(lines, response, period, sections=2))
     return models[0], models[1]
