@@ -11,8 +11,8 @@ from __future__ import annotations
 from sim_cases import acceptance_setting
 
 from mpcwalk.sim import Disturbances, Push, SimulationParameters, simulate
+from mpcwalk.sim.loop import identify_sway
 from mpcwalk.sim.params import ControlParameters
-from mpcwalk.sim.sway import identify_sway
 
 
 def cell(result) -> str:

@@ -169,8 +169,8 @@ def test_identified_sway_matches_a_single_sine_measurement():
     commanded phasor, computed here, is the identified model's response within 5 % and 6 degrees."""
     pytest.importorskip("mujoco")
     from mpcwalk.sim import SimulationParameters, robot_walking_parameters, simulate, standing_plan
+    from mpcwalk.sim.loop import identify_sway
     from mpcwalk.sim.params import ControlParameters
-    from mpcwalk.sim.sway import identify_sway
 
     sim = SimulationParameters(settle_time=5.0)
     _, lateral = identify_sway("hrp2like", sim.timestep, sim.friction, sim.contact_time_constant)

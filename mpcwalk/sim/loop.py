@@ -29,6 +29,7 @@ servos and feedforward.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -58,11 +59,11 @@ from .observer import InnovationNotch, SwayKalman, TrackingLag, drift_step
 from .params import ControlParameters, Disturbances, SimulationParameters
 from .recorder import Recorder
 from .result import SimulationResult
-from .setup import default_plan, robot_walking_parameters
+from .setup import default_plan, robot_walking_parameters, standing_plan
 from .stabilizer import DcmStabilizer, StabilizerParameters
 from .stepping import StepAdjuster
-from .sway import identify_sway
-from .tracking import InverseDynamics, WholeBodyTracker
+from .sway import IDENTIFICATION_TIME, SwayModel, multisine, sway_models
+from .tracking import InverseDynamics, WholeBodyTracker, weight_shares
 
 #: QP back end of the loop when no QP settings are given (daqp with a persistent model: the
 #: fastest here, see the README's performance section).
@@ -70,21 +71,6 @@ DEFAULT_QP_SOLVER = "daqp-direct"
 
 #: CoM height, as a fraction of the start's, below which the robot has fallen.
 FALL_HEIGHT_RATIO = 0.6
-
-
-def weight_shares(support: str, zmp: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple[float, float]:
-    """Share of the weight on each foot ``(left, right)``.
-
-    In single support the stance foot takes it all; in double support the shares follow where the
-    ZMP lies on the segment from the right sole to the left one.
-    """
-    if support == "left":
-        return 1.0, 0.0
-    if support == "right":
-        return 0.0, 1.0
-    axis = left[:2] - right[:2]
-    share = float(np.clip((zmp - right[:2]) @ axis / max(axis @ axis, 1e-12), 0.0, 1.0))
-    return share, 1.0 - share
 
 
 class LoopGenerator:
@@ -385,3 +371,19 @@ def check_generator(name: str) -> None:
     if name not in ("qp", "preview"):
         raise ParameterError("generator", name, "qp or preview")
 
+
+@functools.lru_cache(maxsize=16)
+def identify_sway(robot: str, timestep: float, friction: float,
+                  contact_time_constant: float) -> tuple[SwayModel, SwayModel]:
+    """The sway models ``(x, y)`` of a robot on a ground (:mod:`mpcwalk.sim.sway`), cached.
+
+    The robot stands :data:`~mpcwalk.sim.sway.IDENTIFICATION_TIME` in this loop with its CoM
+    corrections and step adjustment off, the identification multisine added to its command.
+    """
+    params = robot_walking_parameters(None, robot)
+    sim = SimulationParameters(timestep=timestep, friction=friction, settle_time=IDENTIFICATION_TIME,
+                               contact_time_constant=contact_time_constant)
+    control = ControlParameters(com_integral_time=0.0, com_drift_time=0.0, step_adjustment=False)
+    result = simulate(standing_plan(params), robot=robot, generator="preview", sim=sim, control=control,
+                      command_excitation=multisine())
+    return sway_models(result, params.sampling_period)

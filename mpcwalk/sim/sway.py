@@ -27,13 +27,12 @@ responses fall on different lines), the frequency response is the ratio of the m
 position's and the command's Fourier coefficients at the excited lines over whole periods, and
 the five parameters are fitted to it by :func:`scipy.optimize.least_squares`. One identification
 simulates :data:`IDENTIFICATION_TIME` seconds of standing (about 5 s of computation on this
-machine) and is cached per robot and ground (:func:`functools.lru_cache`; a Dask worker
-identifies once per process).
+machine) and is cached per robot and ground (:func:`mpcwalk.sim.loop.identify_sway`, under
+:func:`functools.lru_cache`: a Dask worker identifies once per process).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -238,31 +237,19 @@ def measured_response(time: np.ndarray, command: np.ndarray, measured: np.ndarra
     return y / c
 
 
-@functools.lru_cache(maxsize=16)
-def identify_sway(robot: str, timestep: float, friction: float,
-                  contact_time_constant: float) -> tuple[SwayModel, SwayModel]:
-    """The sway models ``(x, y)`` of a robot on a ground, identified standing (module docstring).
+def sway_models(result, period: float) -> tuple[SwayModel, SwayModel]:
+    """The sway models ``(x, y)`` fitted to an identification run (module docstring).
 
     Args:
-        robot: Robot name.
-        timestep: Physics step [s].
-        friction: Sole friction.
-        contact_time_constant: The ground's contact time constant [s].
-    """
-    from .loop import simulate  # noqa: PLC0415
-    from .params import ControlParameters, SimulationParameters  # noqa: PLC0415
-    from .setup import robot_walking_parameters, standing_plan  # noqa: PLC0415
+        result: The :class:`~mpcwalk.sim.result.SimulationResult` of the standing excitation
+            (:func:`mpcwalk.sim.loop.identify_sway` runs it).
+        period: Control period [s].
 
-    params = robot_walking_parameters(None, robot)
-    sim = SimulationParameters(timestep=timestep, friction=friction,
-                               contact_time_constant=contact_time_constant,
-                               settle_time=IDENTIFICATION_TIME)
-    control = ControlParameters(com_integral_time=0.0, com_drift_time=0.0, step_adjustment=False)
-    result = simulate(plan=standing_plan(params), robot=robot, generator="preview", control=control,
-                      sim=sim, command_excitation=multisine())
+    Raises:
+        ParameterError: If the robot fell during the excitation.
+    """
     if not result.summary["upright"]:
-        raise ParameterError("identification", robot, "a robot that stands the excitation")
-    period = params.sampling_period
+        raise ParameterError("identification", result.summary["robot"], "a robot that stands the excitation")
     models = []
     for axis in (0, 1):
         lines = excitation_lines(axis)

@@ -166,3 +166,18 @@ class InverseDynamics:
         scaled = base * weights
         wrenches = weights * (base.T @ np.linalg.solve(scaled @ base.T, tau[:6]))
         return tau[6:] - jacobians[0][:, 6:].T @ wrenches[:6] - jacobians[1][:, 6:].T @ wrenches[6:]
+
+
+def weight_shares(support: str, zmp: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple[float, float]:
+    """Share of the weight on each foot ``(left, right)``.
+
+    In single support the stance foot takes it all; in double support the shares follow where the
+    ZMP lies on the segment from the right sole to the left one.
+    """
+    if support == "left":
+        return 1.0, 0.0
+    if support == "right":
+        return 0.0, 1.0
+    axis = left[:2] - right[:2]
+    share = float(np.clip((zmp - right[:2]) @ axis / max(axis @ axis, 1e-12), 0.0, 1.0))
+    return share, 1.0 - share
