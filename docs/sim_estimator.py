@@ -30,9 +30,10 @@ def main() -> None:
     sim = SimulationParameters()
     for robot in ("hrp2like", "talos", "g1"):
         models = identify_sway(robot, sim.timestep, sim.friction, sim.contact_time_constant)
-        print(robot, " ".join(f"{axis}: poles {m.pole_frequency:.2f} Hz zeta {m.pole_damping:.3f}, "
-                              f"zeros {m.zero_frequency:.2f} Hz zeta {m.zero_damping:.3f}, lag "
-                              f"{m.lag * 1e3:.1f} ms;" for axis, m in zip("xy", models)))
+        for axis, m in zip("xy", models):
+            pairs = ((m.pole_frequency, m.pole_damping, m.zero_frequency, m.zero_damping), *m.sections)
+            print(robot, axis, "; ".join(f"poles {fp:.2f} Hz zeta {zp:.3f}, zeros {fz:.2f} Hz zeta {zz:.3f}"
+                                          for fp, zp, fz, zz in pairs), f"; lag {m.lag * 1e3:.1f} ms")
     middle, push, straight, heavy = acceptance_setting()
 
     def pushed(force: float) -> Disturbances:

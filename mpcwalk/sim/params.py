@@ -263,8 +263,11 @@ class ControlParameters:
             one standing simulation of 22 s, cached per process).
         kalman_sway_excitation: Its sway mode's excitation, standard deviation [m].
         kalman_offset_acceleration: Its offset's white acceleration, standard deviation [m/s²].
-            It sets the filter's bandwidth: the default 1e-3 keeps it below the sway mode
-            (0.5 m/s², tried first, falls on the 100 N push; README).
+            It sets the filter's bandwidth (the offset's response to a sinusoidal offset falls
+            to 0.89 at 0.2 Hz and 0.25 at 0.7 Hz with the default 3e-4; 0.65 at 0.5 Hz with
+            1e-3): the default keeps it below the walk's lateral sway (about 0.65 Hz), where the
+            sway in single support, unlike the standing one identified, is not in the model;
+            0.5 m/s², tried first, falls on the 100 N push (README).
         kalman_position_noise: Its position measurement noise, standard deviation [m].
         kalman_velocity_noise: Its velocity measurement noise, standard deviation [m/s].
     """
@@ -289,7 +292,7 @@ class ControlParameters:
     step_lock_time: float = 0.1
     observer: str = "lag"
     kalman_sway_excitation: float = 2e-4
-    kalman_offset_acceleration: float = 0.001
+    kalman_offset_acceleration: float = 3e-4
     kalman_position_noise: float = 5e-4
     kalman_velocity_noise: float = 5e-3
 
