@@ -233,3 +233,21 @@ def test_preview_replanned_from_the_estimate_walks_where_the_raw_measurement_fal
     assert final < 0.01
     raw = simulate(generator="preview", control=ControlParameters.measured())
     assert not raw.summary["upright"]
+
+
+def test_estimated_loop_is_named_by_the_cli_and_the_push_study():
+    """``--replan-from estimated`` and the study's ``qp-estimated`` / ``preview-estimated`` select the
+    Kalman observer at gains 1 without the CoM corrections; the default loop keeps the lag observer."""
+    from mpcwalk.cli import build_parser
+    from mpcwalk.sim.params import ControlParameters
+    from mpcwalk.sim.study import generator_control
+
+    assert build_parser().parse_args(["sim", "--replan-from", "estimated"]).replan_from == "estimated"
+    for name, generator in (("qp-estimated", "qp"), ("preview-estimated", "preview")):
+        chosen, control = generator_control(name)
+        assert chosen == generator and control == ControlParameters.estimated()
+        assert control.observer == "kalman" and control.position_feedback == control.velocity_feedback == 1.0
+        assert control.com_integral_time == control.com_drift_time == 0.0 and control.step_adjustment
+    assert ControlParameters().observer == "lag"
+    with pytest.raises(ParameterError, match="observer"):
+        ControlParameters(observer="luenberger")

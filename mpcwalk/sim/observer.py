@@ -164,10 +164,13 @@ class SwayKalman:
     :math:`\hat x \leftarrow \hat x + L (r - C \hat x)` on the residual :math:`r = y - G(c)`, then
     :math:`\hat x \leftarrow A \hat x`. The estimate handed to the generator is the offset
     :math:`\hat d`: added to the generator's own state it is the LIPM state the generator replans
-    from, the sway of the servos and soles left out (it is no cart-table motion), as Kajita's
-    and Caron's stabilizers treat the measured CoM through a model of the robot's compliance
-    (Kajita et al., "Biped walking stabilization based on linear inverted pendulum tracking",
-    IROS 2010).
+    from, the sway of the servos and soles left out (it is no cart-table motion). Kajita et al.
+    ("Biped walking stabilization based on linear inverted pendulum tracking", IROS 2010)
+    likewise design their stabilizer on a model of how the position-controlled robot responds to
+    its commands (there the ZMP's, a first-order lag) rather than on the ideal cart-table.
+    The sway model is identified standing: in single support the robot sways otherwise, and the
+    filter's bandwidth (``offset_acceleration``) is kept below the walk's lateral sway for that
+    reason (:class:`~mpcwalk.sim.params.ControlParameters`).
 
     Args:
         models: The sway models of the x and y axes.

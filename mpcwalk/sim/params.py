@@ -202,10 +202,10 @@ class ControlParameters:
     correction and the drift integral. Raw (:meth:`measured`), replanning from the measured state
     falls on the default 10 ms contact under the 100 N push, with the heavier trunk, on G1 and with
     preview control. From the Kalman estimate (:meth:`estimated`) the QP loop and preview control
-    pass the default walk, the heavier trunk and Talos, and the QP loop passes the 100 N push and
-    G1; preview control still falls on G1 and after the 100 N push, and the QP loop falls at
-    140 N, which the default loop survives (README, "Replanning from the measured state"). So it
-    is not the default.
+    pass the default walk, the heavier trunk and Talos, and the QP loop passes the 100 N push (up
+    to 140 N) and G1; preview control still falls on G1 and after the 100 N push, the QP loop falls
+    at 160 N, which the default loop survives, and in the push study both survive less than the
+    default loops (README, "Replanning from the measured state"). So it is not the default.
 
     Attributes:
         position_feedback: Gain :math:`g_p` on the CoM position innovation, in ``[0, 1]``.
