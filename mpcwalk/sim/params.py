@@ -257,9 +257,10 @@ class ControlParameters:
             margin [m] before the step moves (:meth:`step_reach`).
         step_lock_time: No move when the coming touchdown is nearer than this [s].
         observer: What the gains multiply: ``"lag"``, the innovation against
-            :class:`~mpcwalk.sim.observer.TrackingLag` (optionally notched and low-passed), or
-            ``"kalman"``, the offset estimated by :class:`~mpcwalk.sim.observer.SwayKalman` on
-            the sway mode identified for the robot and ground (:func:`mpcwalk.sim.sway.identify_sway`,
+            :class:`~mpcwalk.sim.observer.TrackingLag`, or ``"kalman"``, the offset estimated
+            by :class:`~mpcwalk.sim.observer.SwayKalman` (the notch and the low-pass above,
+            when set, filter either; both are off in :meth:`estimated`) on
+            the sway mode identified for the robot and ground (:func:`mpcwalk.sim.loop.identify_sway`,
             one standing simulation of 22 s, cached per process).
         kalman_sway_excitation: Its sway mode's excitation, standard deviation [m].
         kalman_offset_acceleration: Its offset's white acceleration, standard deviation [m/s²].

@@ -19,8 +19,8 @@ integrals involving the matrix exponential", IEEE TAC 23(3), 1978) has the state
 :math:`(\xi_k, c_{k-1})`, the input :math:`c_k` and the outputs, at the next sample, the measured CoM
 position and velocity that the commands alone predict.
 
-**Identification** (:func:`identify_sway`) follows the classical frequency-domain route (Pintelon
-and Schoukens, "System identification: a frequency domain approach", 2012, chapters 2-3): the
+**Identification** (:func:`mpcwalk.sim.loop.identify_sway`) follows the classical frequency-domain
+route (Pintelon and Schoukens, "System identification: a frequency domain approach", 2012, chapters 2-3): the
 robot stands in the default loop with its corrections off, a multisine of random phases is added
 to the commanded CoM (odd multiples of the base frequency on x, even ones on y, so that the axes'
 responses fall on different lines), the frequency response is the ratio of the measured
