@@ -1,4 +1,4 @@
-"""The closed-loop acceptance disturbances, shared by docs/sim_figures.py and docs/sim_replanning.py."""
+"""The closed-loop acceptance disturbances and a table cell of a run, shared by the docs/sim_*.py scripts."""
 
 from __future__ import annotations
 
@@ -21,3 +21,13 @@ def acceptance_setting():
     straight = plan_from_steps(straight_steps(feet_spacing=params.feet_spacing), params)
     heavy = Disturbances(trunk_mass_scale=1.1, trunk_com_offset=(0.02, 0.0, 0.0))
     return middle, push, straight, heavy
+
+
+def summary_cell(result) -> str:
+    """A README table cell of a simulation: where it fell, or its final CoM error (and to the moved plan)."""
+    s = result.summary
+    if not s["upright"]:
+        return f"falls at {s['fall_time']:.2f} s"
+    moves = len(s.get("step_adjustments") or ())
+    moved = f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan, {moves} moves)" if moves else ""
+    return f"{s['com_error_final'] * 1e3:.1f} mm{moved}"

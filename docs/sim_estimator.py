@@ -8,22 +8,11 @@ hrp2like unless said. It prints the identified sway models first.
 
 from __future__ import annotations
 
-from sim_cases import acceptance_setting
+from sim_cases import acceptance_setting, summary_cell
 
 from mpcwalk.sim import Disturbances, Push, SimulationParameters, simulate
 from mpcwalk.sim.loop import identify_sway
 from mpcwalk.sim.params import ControlParameters
-
-
-def cell(result) -> str:
-    s = result.summary
-    if not s["upright"]:
-        return f"falls at {s['fall_time']:.2f} s"
-    moves = len(s.get("step_adjustments") or ())
-    text = f"{s['com_error_final'] * 1e3:.1f} mm"
-    if moves:
-        text += f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan, {moves} moves)"
-    return text
 
 
 def main() -> None:
@@ -56,7 +45,7 @@ def main() -> None:
     for name, kwargs in cases:
         estimated = simulate(control=ControlParameters.estimated(), **kwargs)
         default = simulate(control=ControlParameters(), **kwargs)
-        print(f"| {name} | {cell(estimated)} | {cell(default)} |", flush=True)
+        print(f"| {name} | {summary_cell(estimated)} | {summary_cell(default)} |", flush=True)
 
 
 if __name__ == "__main__":

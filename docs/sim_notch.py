@@ -8,23 +8,12 @@ on the default 10 ms contact with step adjustment (the default); hrp2like unless
 
 from __future__ import annotations
 
-from sim_cases import acceptance_setting
+from sim_cases import acceptance_setting, summary_cell
 
 from mpcwalk.sim import Disturbances, Push, simulate
 from mpcwalk.sim.params import ControlParameters
 
 NOTCH = {"innovation_notch_frequency": 1.0, "innovation_notch_quality": 0.3}
-
-
-def cell(result) -> str:
-    s = result.summary
-    if not s["upright"]:
-        return f"falls at {s['fall_time']:.2f} s"
-    moves = len(s.get("step_adjustments") or ())
-    text = f"{s['com_error_final'] * 1e3:.1f} mm"
-    if moves:
-        text += f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan, {moves} moves)"
-    return text
 
 
 def main() -> None:
@@ -47,7 +36,7 @@ def main() -> None:
         extra = {"jerk_weight": kwargs.pop("jerk_weight")} if "jerk_weight" in kwargs else {}
         notched = simulate(control=ControlParameters.measured(**NOTCH, **extra), **kwargs)
         raw = simulate(control=ControlParameters.measured(**extra), **kwargs)
-        print(f"| {name} | {cell(notched)} | {cell(raw)} |", flush=True)
+        print(f"| {name} | {summary_cell(notched)} | {summary_cell(raw)} |", flush=True)
 
 
 if __name__ == "__main__":

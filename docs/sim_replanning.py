@@ -9,19 +9,10 @@ adjustment (the default), on the default ground (contact time constant 10 ms), o
 
 from __future__ import annotations
 
-from sim_cases import acceptance_setting
+from sim_cases import acceptance_setting, summary_cell
 
 from mpcwalk.sim import SimulationParameters, simulate
 from mpcwalk.sim.params import ControlParameters
-
-
-def cell(result) -> str:
-    s = result.summary
-    if not s["upright"]:
-        return f"falls at {s['fall_time']:.2f} s"
-    moves = len(s.get("step_adjustments") or ())
-    moved = f" ({s['com_error_final_moved'] * 1e3:.1f} mm to the moved plan, {moves} moves)" if moves else ""
-    return f"{s['com_error_final'] * 1e3:.1f} mm{moved}"
 
 
 def main() -> None:
@@ -52,7 +43,7 @@ def main() -> None:
                     continue
                 result = simulate(control=control, sim=SimulationParameters(contact_time_constant=contact),
                                   **kwargs)
-                cells.append(cell(result))
+                cells.append(summary_cell(result))
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
 
 
