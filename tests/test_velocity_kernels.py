@@ -48,6 +48,18 @@ def relative_gap(a, b):
     return float(np.abs(a[finite] - b[finite]).max() / max(1.0, np.abs(a[finite]).max()))
 
 
+def field_gaps(reference, cycle) -> list[float]:
+    """Relative gaps of two cycle descriptions' array fields (NaN read as 7); other fields equal."""
+    gaps = []
+    for field in dataclasses.fields(reference):
+        a, b = getattr(reference, field.name), getattr(cycle, field.name)
+        if isinstance(a, np.ndarray):
+            gaps.append(relative_gap(np.nan_to_num(a, nan=7.0), np.nan_to_num(b, nan=7.0)))
+        else:
+            assert a == b, field.name
+    return gaps
+
+
 @pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_compiled_assembly_and_check_equal_numpy_every_cycle(name):
     """Cycle data (references, ZMP rows, centres), H, g, C, l, u and the check, every cycle."""
@@ -73,12 +85,7 @@ def test_compiled_assembly_and_check_equal_numpy_every_cycle(name):
             _, compiled_cycle = walker.describe(fine)
             compiled = walker.builder.build(compiled_cycle)
             walker.builder.compiled = False
-            for field in dataclasses.fields(cycle):
-                a, b = getattr(cycle, field.name), getattr(compiled_cycle, field.name)
-                if isinstance(a, np.ndarray):
-                    gaps.append(relative_gap(np.nan_to_num(a, nan=7.0), np.nan_to_num(b, nan=7.0)))
-                else:
-                    assert a == b, field.name
+            gaps.extend(field_gaps(cycle, compiled_cycle))
             for a, b in ((reference.H, compiled.H), (reference.g, compiled.g), (reference.C, compiled.C),
                          (reference.l, compiled.l), (reference.u, compiled.u)):
                 gaps.append(relative_gap(a, b))
@@ -291,12 +298,7 @@ def test_compiled_describe_equals_numpy_with_one_sample_per_period():
             _, reference = walker.describe(fine)
             walker.builder.compiled = True
             plan, cycle = walker.describe(fine)
-            for field in dataclasses.fields(cycle):
-                a, b = getattr(reference, field.name), getattr(cycle, field.name)
-                if isinstance(a, np.ndarray):
-                    gaps.append(relative_gap(np.nan_to_num(a, nan=7.0), np.nan_to_num(b, nan=7.0)))
-                else:
-                    assert a == b, field.name
+            gaps.extend(field_gaps(reference, cycle))
             shifting += plan.timing.start is not None and walker.sample >= plan.timing.start
         walker.advance()
     assert shifting > 20 and max(gaps) < 1e-12
