@@ -23,8 +23,9 @@ footholds: the largest :math:`J` along the push direction :math:`u` with
 :math:`m \omega d` from the capture point; each allowed step can only raise it. It is an upper
 bound for the simulated robot on the same timing (its ZMP is not free, its feet have a swing to
 make, its model is not the LIPM), and a push held for :math:`\tau` may exceed it by up to the
-factor of :func:`~mpcwalk.sim.capture.finite_push_factor`. Step timing adaptation
-(:mod:`mpcwalk.sim.step_timing`) is outside this bound.
+factor of :func:`~mpcwalk.sim.capture.finite_push_factor`. A loop that changes the step times
+(step timing adaptation, which mpcwalk does not have: README, "Push-recovery study") is outside
+this bound.
 """
 
 from __future__ import annotations
