@@ -12,8 +12,25 @@ from collections.abc import Iterable
 from typing import Any
 
 
+def _rebuild(cls: type, args: tuple, state: dict) -> BaseException:
+    """An error of class ``cls`` with message arguments ``args`` and attributes ``state`` (unpickling)."""
+    error = cls.__new__(cls, *args)
+    BaseException.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
+
+
 class MpcwalkError(Exception):
-    """Base class of every error raised by mpcwalk."""
+    """Base class of every error raised by mpcwalk.
+
+    Errors pickle with their attributes, whatever their constructor's arguments: a Dask worker or
+    a process pool raises them back in the caller as they were (the default ``Exception``
+    pickling calls the class again with the message alone, which the subclasses' constructors
+    refuse, and the caller gets a broken pool instead of the error).
+    """
+
+    def __reduce__(self):
+        return _rebuild, (type(self), self.args, dict(self.__dict__))
 
 
 class ParameterError(MpcwalkError, ValueError):
