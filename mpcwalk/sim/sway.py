@@ -25,10 +25,12 @@ robot stands in the default loop with its corrections off, a multisine of random
 to the commanded CoM (odd multiples of the base frequency on x, even ones on y, so that the axes'
 responses fall on different lines), the frequency response is the ratio of the measured
 position's and the command's Fourier coefficients at the excited lines over whole periods, and
-the five parameters are fitted to it by :func:`scipy.optimize.least_squares`. One identification
-simulates :data:`IDENTIFICATION_TIME` seconds of standing (about 5 s of computation on this
-machine) and is cached per robot and ground (:func:`mpcwalk.sim.loop.identify_sway`, under
-:func:`functools.lru_cache`: a Dask worker identifies once per process).
+the five parameters are fitted to it by :func:`scipy.optimize.least_squares` (with four more, a
+second pole and zero pair, kept when they divide the squared error by 4: :func:`fit_sway`). One
+identification simulates :data:`IDENTIFICATION_TIME` seconds of standing (about 5 s of computation
+on this machine when idle, 12-15 s at a load of 6.6) and is cached per robot and ground
+(:func:`mpcwalk.sim.loop.identify_sway`, under :func:`functools.lru_cache`: a Dask worker
+identifies once per process).
 """
 
 from __future__ import annotations
