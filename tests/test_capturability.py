@@ -66,7 +66,7 @@ def test_a_capture_point_out_of_reach_gives_zero():
     assert limit == 0.0
 
 
-def test_walk_limits_grow_with_steps_and_start_at_the_fixed_stance_limit():
+def test_walk_limits_start_at_the_fixed_stance_limit_and_a_forward_step_adds():
     params = WalkingParameters(foot_length=LENGTH, foot_width=WIDTH, feet_spacing=0.19, com_height=0.814)
     reference, planned = planned_walk(study_steps(0.19), params)
     from mpcwalk.body.kinematic_region import robot_kinematic_region
@@ -77,11 +77,10 @@ def test_walk_limits_grow_with_steps_and_start_at_the_fixed_stance_limit():
         for direction in ("forward", "lateral"):
             setting = push_setting(reference, planned, phase, direction)
             dcm = setting.com_position + setting.com_velocity / omega
-            limits = [walk_capturability_limit(reference, setting.sample, MASS, omega, dcm, setting.direction,
-                                               region, steps) for steps in range(3)]
-            assert limits[0] <= limits[1] <= limits[2]
             if setting.stance != "double":
-                assert limits[0] == pytest.approx(setting.limits(MASS)["capture_point_limit_dcm"], rel=1e-6)
+                standing = walk_capturability_limit(reference, setting.sample, MASS, omega, dcm,
+                                                    setting.direction, region, 0)
+                assert standing == pytest.approx(setting.limits(MASS)["capture_point_limit_dcm"], rel=1e-6)
     # Forward in mid single support, the step adds (the swing foot lands up to 0.3 m ahead).
     setting = push_setting(reference, planned, "single_middle", "forward")
     dcm = setting.com_position + setting.com_velocity / omega

@@ -12,11 +12,11 @@ from mpcwalk.com.velocity.params import KinematicRegion
 from mpcwalk.errors import ParameterError
 from mpcwalk.geometry import signed_distance_inside
 from mpcwalk.params import WalkingParameters
+from mpcwalk.sim.stabilizer import clamp_to_polygon
 from mpcwalk.sim.stepping import (
     StepAdjuster,
     clamp_landing,
     landing_move,
-    nearest_in_polygon,
     retargeted_reference,
     shifted_plan,
     touchdown_dcm,
@@ -75,11 +75,11 @@ def test_landing_move_catches_the_capture_point_in_a_rollout():
     assert touchdown - (landing_plan + move) == pytest.approx(plan_offset, abs=1e-7)
 
 
-def test_nearest_in_polygon_against_scipy():
+def test_nearest_point_of_the_step_region_against_scipy():
     region = KinematicRegion().vertices(Side.LEFT)
     rng = np.random.default_rng(3)
     for point in rng.uniform(-0.6, 0.6, size=(20, 2)):
-        mine = nearest_in_polygon(point, region)
+        mine = clamp_to_polygon(point, region)
         assert signed_distance_inside(mine, region) >= -1e-9
         best = minimize(lambda q, p=point: np.sum((q - p) ** 2), region.mean(axis=0),
                         constraints=[{"type": "ineq", "fun": lambda q: signed_distance_inside(q, region)}],

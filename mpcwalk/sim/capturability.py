@@ -37,7 +37,7 @@ import numpy as np
 
 from ..com.velocity.params import KinematicRegion
 from ..errors import ParameterError
-from ..geometry import halfplanes, rotation_2d
+from ..geometry import halfplanes, rotation_2d, sole_rectangle
 from ..steps.reference import ZmpReference
 from ..steps.schedule import PhaseKind
 from .capture import unit_direction
@@ -110,8 +110,6 @@ def capturability_limit(mass: float, omega: float, dcm: np.ndarray, direction: n
         gain *= growth
         offset = offset * growth
         gain[:, zmp(i)] += (1.0 - growth) * np.eye(2)
-    half = 0.5 * np.asarray(sole, dtype=float)
-    box = np.array([[half[0], half[1]], [-half[0], half[1]], [-half[0], -half[1]], [half[0], -half[1]]])
     rows, bounds = [], []
 
     def inside(polygon: np.ndarray, point: np.ndarray, constant: np.ndarray,
@@ -127,7 +125,7 @@ def capturability_limit(mass: float, omega: float, dcm: np.ndarray, direction: n
             bounds.append(bound - normal @ constant)
 
     def sole_of(k: int) -> np.ndarray:
-        return box @ rotation_2d(feet[k - 1].yaw).T
+        return sole_rectangle(0.0, 0.0, feet[k - 1].yaw, *sole)
 
     for i, stage in enumerate(stages):
         point = np.zeros((2, size))

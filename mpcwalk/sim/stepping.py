@@ -43,10 +43,11 @@ import numpy as np
 
 from ..com.velocity.params import KinematicRegion
 from ..errors import ParameterError
-from ..geometry import convex_hull, halfplanes, rotation_2d, signed_distance_inside
+from ..geometry import convex_hull, rotation_2d, signed_distance_inside
 from ..steps.footsteps import Footstep, FootstepPlan
 from ..steps.reference import ZmpReference, quintic, zmp_reference
 from ..steps.schedule import PhaseKind
+from .stabilizer import clamp_to_polygon
 
 
 def touchdown_dcm(dcm: np.ndarray, zmp: np.ndarray, omega: float, remaining: float) -> np.ndarray:
@@ -80,23 +81,6 @@ def landing_move(deviation: np.ndarray, reach: np.ndarray, yaw: float, omega: fl
     return rotation @ (wanted - taken) * growth
 
 
-def nearest_in_polygon(point: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """The point of a convex counter-clockwise polygon nearest to ``point`` (itself when inside)."""
-    point = np.asarray(point, dtype=float)
-    normals, offsets = halfplanes(polygon)
-    if np.all(normals @ point <= offsets + 1e-12):
-        return point
-    best, best_distance = point, math.inf
-    for start, end in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
-        edge = end - start
-        s = float(np.clip((point - start) @ edge / (edge @ edge), 0.0, 1.0))
-        candidate = start + s * edge
-        distance = float(np.linalg.norm(point - candidate))
-        if distance < best_distance:
-            best, best_distance = candidate, distance
-    return best
-
-
 def clamp_landing(landing: Footstep, stance: Footstep, region: KinematicRegion,
                   planned: Footstep | None = None) -> Footstep:
     """``landing`` (itself if inside) or the nearest point of the step region of its side.
@@ -113,7 +97,7 @@ def clamp_landing(landing: Footstep, stance: Footstep, region: KinematicRegion,
         extra = rotation.T @ (planned.position - stance.position)
         if signed_distance_inside(extra, polygon) < 0.0:
             polygon = convex_hull(np.vstack([polygon, extra]))
-    nearest = nearest_in_polygon(local, polygon)
+    nearest = clamp_to_polygon(local, polygon)
     if nearest is local:
         return landing
     x, y = stance.position + rotation @ nearest
@@ -203,11 +187,9 @@ class StepAdjuster:
     """
 
     def __init__(self, reference: ZmpReference, planned_dcm: np.ndarray, omega: float,
-                 region: KinematicRegion, reach: np.ndarray, lock_time: float, min_change: float = 0.01,
-                 horizon: float = math.inf):
+                 region: KinematicRegion, reach: np.ndarray, lock_time: float, min_change: float = 0.01):
         self.reference, self.planned_dcm, self.omega, self.region = reference, planned_dcm, omega, region
         self.reach, self.lock_time, self.min_change = np.asarray(reach, dtype=float), lock_time, min_change
-        self.horizon = horizon
         self.original_reference, self.original = reference, reference.schedule.plan
         self.adjustments: list[StepAdjustment] = []
 
@@ -241,11 +223,11 @@ class StepAdjuster:
         planned_landing = replace(original, x=float(original.x + moved_by[0]),
                                   y=float(original.y + moved_by[1]))
         planned = self.planned_dcm[min(sample, len(self.planned_dcm) - 1)] + moved_by
-        move = landing_move(np.asarray(measured_dcm) - planned, self.reach, stance.yaw, self.omega,
-                            min(remaining, self.horizon))
+        move = landing_move(np.asarray(measured_dcm) - planned, self.reach, stance.yaw, self.omega, remaining)
         wanted = planned_landing.position + move
-        moved = clamp_landing(replace(landing, x=float(wanted[0]), y=float(wanted[1])), stance, self.region,
-                              planned_landing)
+        moved = replace(landing, x=float(wanted[0]), y=float(wanted[1]))
+        if move.any():  # the planned landing is inside its own (widened) region: no clamp needed
+            moved = clamp_landing(moved, stance, self.region, planned_landing)
         displacement = moved.position - landing.position
         if np.linalg.norm(displacement) < self.min_change:
             return None
