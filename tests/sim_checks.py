@@ -1,4 +1,4 @@
-"""Independent checks of simulated runs shared by the closed-loop tests (test_sim, test_stepping).
+"""Independent checks of simulated runs shared by the closed-loop tests (test_sim, test_sway).
 
 The centre of pressure is recomputed from the recorded per-foot contact forces and CoPs; the soles
 are either the recorded plan's (the footsteps walked, moved ones included) or the simulated ones,

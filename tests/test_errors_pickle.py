@@ -7,14 +7,18 @@ import numpy as np
 import pytest
 
 from mpcwalk.body.leg_ik import LegPoseUnreachable
+from mpcwalk.body.reach import LegReachError
 from mpcwalk.errors import (
     CommandError,
     FootstepError,
     FrameNotFound,
+    GainsFileError,
     MissingDependency,
+    MpcwalkError,
     NoSolutionFound,
     ParameterError,
     ReferenceMismatch,
+    RobotNotFound,
     VelocityCommandError,
 )
 from mpcwalk.output import OutputError
@@ -30,7 +34,22 @@ ERRORS = [
     VelocityCommandError("vx", 0.9, -0.1, 0.4),
     OutputError("walk.xyz", "unknown extension"),
     LegPoseUnreachable(0.9, 0.8, "too far", side="left"),
+    LegReachError("g1", "left", 120, 0.6, "knee beyond its limit", "shorten the step"),
+    GainsFileError("gains.npz: period 0.01 s, 0.005 s needed"),
+    RobotNotFound("nao: unknown robot"),
 ]
+
+
+def _subclasses(cls):
+    for sub in cls.__subclasses__():
+        yield sub
+        yield from _subclasses(sub)
+
+
+def test_every_error_class_is_in_the_list():
+    import mpcwalk.sim  # noqa: F401  (every module that defines an error is imported)
+
+    assert set(_subclasses(MpcwalkError)) <= {type(error) for error in ERRORS}
 
 
 def _attributes(error):

@@ -249,5 +249,16 @@ def test_estimated_loop_is_named_by_the_cli_and_the_push_study():
         assert control.observer == "kalman" and control.position_feedback == control.velocity_feedback == 1.0
         assert control.com_integral_time == control.com_drift_time == 0.0 and control.step_adjustment
     assert ControlParameters().observer == "lag"
+    # The CLI's --replan-from goes through replanning_from: each source is the loop spelled out.
+    fixed = {"step_adjustment": False}
+    assert ControlParameters.replanning_from("plan", **fixed) == ControlParameters(step_adjustment=False)
+    assert ControlParameters.replanning_from("measured", **fixed) == ControlParameters(
+        position_feedback=1.0, velocity_feedback=1.0, com_integral_time=0.0, com_drift_time=0.0,
+        step_adjustment=False)
+    assert ControlParameters.replanning_from("estimated") == ControlParameters(
+        position_feedback=1.0, velocity_feedback=1.0, com_integral_time=0.0, com_drift_time=0.0,
+        observer="kalman")
+    with pytest.raises(ParameterError, match="replan_from"):
+        ControlParameters.replanning_from("odometry")
     with pytest.raises(ParameterError, match="observer"):
         ControlParameters(observer="luenberger")

@@ -103,8 +103,7 @@ def _kept(walker):
     return {"supports": len(walker.supports), "known_refs": len(walker._known_refs),
             "history_arrays": len(history.positions), "history_held": history.count - history.offset,
             "record_samples": len(walker.records._states), "record_cycles": len(walker.records._cycles),
-            "polygon_cache": walker._polygons.size, "region_cache": len(
-                walker.region.__dict__.get("_kinematic_rows", {})),
+            "polygon_cache": walker._polygons.size,
             "key_patterns": len(walker.sampler._cache) + len(walker.fine_sampler._cache)}
 
 
@@ -138,7 +137,6 @@ def test_what_a_bounded_walker_keeps_stays_bounded_over_two_minutes():
     assert len({c["history_arrays"] for _, c in counts}) == 1  # never reallocated
     assert min(c["history_held"] for t, c in counts if t > 10.0) >= 2 * 160  # the longest window
     assert max(c["polygon_cache"] for _, c in counts) < 200
-    assert max(c["region_cache"] for _, c in counts) == 0  # the walker's cache is its own
     assert traced[1] - traced[0] < 200_000, f"traced memory grew by {traced[1] - traced[0]} B"
 
 

@@ -182,13 +182,6 @@ def test_not_convex_reported():
         working_solve(walker, problem, cycle)
 
 
-def test_walker_records_working_set_statuses():
-    """The default walker records ``unconstrained`` standing and ``DAQP_SOLVED`` walking."""
-    walker = walk(COMMANDS["forward"], compiled=True)
-    statuses = {c["status"] for c in walker._cycles}
-    assert statuses <= {UNCONSTRAINED, "DAQP_SOLVED"} and "DAQP_SOLVED" in statuses
-
-
 def test_every_back_end_still_walks_the_walk():
     """proxsuite (a whole walk and its stop) and casadi (its first 12 cycles) as the walker's back
     end give the default's footsteps and jerks; each records its own statuses."""

@@ -80,9 +80,7 @@ def command_sim(args: argparse.Namespace) -> int:
     sim = SimulationParameters(**physics)
     stabilizer = StabilizerParameters(kind=args.stabilizer) if args.stabilizer else None
     stepping = {"step_adjustment": bool(args.step_adjustment)}
-    control = ControlParameters.measured(**stepping) if args.replan_from == "measured" else \
-        ControlParameters.estimated(**stepping) if args.replan_from == "estimated" else \
-        ControlParameters(**stepping)
+    control = ControlParameters.replanning_from(args.replan_from, **stepping)
     result = simulate(plan, params, robot=args.robot, generator=args.generator, open_loop=args.open_loop,
                       qp=qp, sim=sim, disturbances=disturbances, stabilizer=stabilizer, control=control,
                       progress=not args.no_progress, fit_to_robot=False)

@@ -1,4 +1,7 @@
-"""The Smith predictor of the closed loop: the measurement the commands predict.
+"""What the closed loop observes: the Smith predictor, the drift integral, the notch, the Kalman filter.
+
+The Smith predictor gives the measurement the commands predict; the slow drift integral, the
+innovation's notch filter and the Kalman filter past the sway mode follow it below.
 
 The robot is position controlled: its CoM follows the commanded CoM through stiff joint servos,
 with a lag. Replanning from the raw measurement every cycle treats that lag (and any steady

@@ -336,6 +336,20 @@ class ControlParameters:
         return cls(**values)
 
     @classmethod
+    def replanning_from(cls, source: str, **changes: float) -> ControlParameters:
+        """The loop that replans from ``source``, with ``changes`` (``mpcwalk sim --replan-from``).
+
+        ``"plan"``: the defaults; ``"measured"``: :meth:`measured`; ``"estimated"``: :meth:`estimated`.
+
+        Raises:
+            ParameterError: For another source.
+        """
+        makers = {"plan": cls, "measured": cls.measured, "estimated": cls.estimated}
+        if source not in makers:
+            raise ParameterError("replan_from", source, "plan, measured or estimated")
+        return makers[source](**changes)
+
+    @classmethod
     def estimated(cls, **changes: float) -> ControlParameters:
         """The loop that replans from the Kalman estimate (:class:`~mpcwalk.sim.observer.SwayKalman`).
 

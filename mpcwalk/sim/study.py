@@ -19,7 +19,9 @@ Models, that is, what a trial runs:
   capture point, :mod:`mpcwalk.sim.stepping`), and, when named, ``qp-fixed`` and
   ``preview-fixed`` (the same loop on the plan's footsteps, the default before step adjustment
   was), ``qp-measured`` and ``preview-measured`` (the closed loop replanning from the measured
-  state, with step adjustment) and ``qp-measured-fixed``. A ``-stepping`` suffix
+  state, with step adjustment), ``qp-measured-fixed`` and ``preview-measured-fixed``, and
+  ``qp-estimated`` and ``preview-estimated`` (replanning from the Kalman estimate past the sway
+  mode, :class:`~mpcwalk.sim.observer.SwayKalman`). A ``-stepping`` suffix
   (``qp-stepping``, ``preview-stepping``, ``qp-measured-stepping``) names step adjustment
   explicitly: the same loops as without it, kept so that earlier commands still run. A trial
   is survived when the run ends upright; a closed-loop QP that has no solution after the push
@@ -77,9 +79,8 @@ def generator_control(name: str) -> tuple[str, Any]:
     generator, *options = name.split("-")
     stepping = {"step_adjustment": False} if "fixed" in options else \
         {"step_adjustment": True} if "stepping" in options else {}
-    control = ControlParameters.measured(**stepping) if "measured" in options else \
-        ControlParameters.estimated(**stepping) if "estimated" in options else \
-        ControlParameters(**stepping)
+    source = "measured" if "measured" in options else "estimated" if "estimated" in options else "plan"
+    control = ControlParameters.replanning_from(source, **stepping)
     return generator, control
 
 

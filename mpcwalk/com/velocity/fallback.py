@@ -98,11 +98,12 @@ def next_cycle_feasible(walker: Any, plan: HorizonPlan, jerk: np.ndarray,
                         footsteps: np.ndarray) -> bool:
     """Whether the cycle after applying ``jerk`` and ``footsteps`` has a solution (either attempt).
 
-    Runs on a copy of the walker (its lists and history copied, its polygon cache shared); the
-    walker itself is unchanged.
+    Runs on a copy of the walker (its lists and history copied, its polygon cache shared: the
+    probe's entries are the walker's own, recomputed equal); the walker's state is unchanged.
     """
     probe = copy.copy(walker)
     probe.supports = list(walker.supports)
+    probe._known_steps, probe._known_refs = list(walker._known_steps), list(walker._known_refs)
     probe.history = walker.history.copy()
     probe.working = walker.working.copy()
     probe.reset_records()

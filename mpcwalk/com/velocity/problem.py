@@ -157,17 +157,16 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         rest_weights, rest_position, capture_normals, capture_offsets)
 
 
-def kinematic_rows(plan: HorizonPlan, region: KinematicRegion, cache: dict | None = None) -> tuple:
+def kinematic_rows(plan: HorizonPlan, region: KinematicRegion, cache: dict) -> tuple:
     """``(normals, offsets, slot, previous)`` of the kinematic rows of the plan's variables.
 
     Per variable footstep the region's half-planes turned to the world (``nu^T R(psi)^T``), a
     known previous foot folded in; kept by the feet (read-only) in ``cache`` (one region's: the
-    walker's polygon cache), or on the region if None: a step shares them.
+    walker's polygon cache): a step shares them.
     """
     feet = plan.feet
     key = ("kinematic", *[(foot_key(feet[index]), foot_key(feet[index - 1]))
                           for index in range(len(feet) - plan.slot_count, len(feet))])
-    cache = region.__dict__.setdefault("_kinematic_rows", {}) if cache is None else cache
     cached = cache.get(key)
     if cached is not None:
         return cached

@@ -4,8 +4,13 @@ Both condensed back ends solve the problem in whitened variables
 (:mod:`~mpcwalk.com.velocity.whitening`): the same minimiser, a Hessian equal to the identity, so
 that proxsuite's absolute tolerances mean the same on footsteps and jerks.
 
-- ``daqp``: DAQP's stateless ``daqp.solve`` (dual active set) on the whitened QP; exit flag 1
-  (``SOLVED``), then the primal and dual residuals checked.
+- ``daqp``: with the compiled builder (the default), :func:`solve_daqp_working`: constraint
+  generation (:mod:`~mpcwalk.com.velocity.working_set`), DAQP's stateless ``daqp.solve`` on a
+  working subset of the rows until no row is violated, its own KKT check
+  (:func:`~mpcwalk.com.qp.active_set.kkt_rejection`), status ``unconstrained`` when the
+  unconstrained minimiser satisfies every row; if that fails, :func:`solve_daqp` on all rows. With
+  the numpy builder, :func:`solve_daqp`: ``daqp.solve`` (dual active set) on the whole whitened
+  QP; exit flag 1 (``SOLVED``), then the primal and dual residuals checked.
 - ``proxsuite``: a fresh ``proxsuite.proxqp.dense.QP`` on the whitened problem; status
   ``PROXQP_SOLVED``.
 - ``casadi``: an independent formulation written from the cycle data alone (states at the MPC
@@ -13,7 +18,7 @@ that proxsuite's absolute tolerances mean the same on footsteps and jerks.
   constraints, the ZMP at each key sample from the state of its period), handed to
   ``casadi.qpsol``. It cross-checks the condensation, footstep variables included.
 
-Every solution also passes :func:`mpcwalk.com.qp.solution.check_solution` (constraint violation,
+Every other solution passes :func:`mpcwalk.com.qp.solution.check_solution` (constraint violation,
 dual residual where the multipliers are known); a failure raises
 :class:`~mpcwalk.errors.NoSolutionFound` with the solver's status.
 """

@@ -160,10 +160,10 @@ def grow(x, lam, size, rows, lower, upper, tolerance, check_tolerance, keys, fac
     Returns:
         The new size of the subset. If it did not grow, ``z`` holds the solution, ``residuals``
         ``(largest violation, relative stationarity residual, complementarity gap, active
-        rows)`` and the first ``active rows`` entries of ``active_keys`` (sorted) and
-        ``active_signs`` the keys and multiplier signs of the active rows (keyless rows left
-        out). A stationarity residual above ``check_tolerance`` ends the loop at once
-        (violation and gap NaN: not evaluated).
+        rows, active rows with a key)`` and the first ``residuals[4]`` entries of
+        ``active_keys`` (sorted) and ``active_signs`` the keys and multiplier signs of the
+        active rows that have one (keyless rows left out). A stationarity residual above
+        ``check_tolerance`` ends the loop at once (violation and gap NaN: not evaluated).
     """
     n = factor.shape[0]
     total = rows.shape[0]
