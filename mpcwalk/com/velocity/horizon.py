@@ -298,11 +298,6 @@ class HorizonPlan:
             self._cycle_centres = ((sample, m, n), constant[:m], weights[:m], constant[m:], weights[m:])
         return self._cycle_centres[1:]
 
-    def centre(self, sample: int) -> tuple[np.ndarray, np.ndarray]:
-        """ZMP centring reference at ``sample``: constant ``(2,)`` and footstep weights ``(F,)``."""
-        constant, weights = self.centres(np.array([sample]))
-        return constant[0], weights[0]
-
     def polygons(self, samples: np.ndarray) -> tuple[list[SupportRows], np.ndarray]:
         """The distinct support polygons at ``samples`` and, per sample, which one (not shrunk)."""
         kinds, indices, progress = self.timing.phases(samples)
@@ -339,10 +334,6 @@ class HorizonPlan:
         """Support polygon rows at ``sample`` (not shrunk)."""
         return self._polygon(*self.timing.phase(sample))
 
-    def phase_polygon(self, kind: Phase, index: int, progress: float) -> SupportRows:
-        """Support polygon rows of a phase (``progress``: of a blend), from the cache."""
-        return self._polygon(kind, index, progress)
-
     def _polygon(self, kind: Phase, index: int, progress: float) -> SupportRows:
         if kind is Phase.INITIAL or (kind is Phase.DOUBLE and index == 0):
             feet, shape = self.standing, "hull"
@@ -371,6 +362,14 @@ class HorizonPlan:
                 rows = self._blend(*feet, progress)
             self.polygon_cache[key] = rows
         return rows
+
+    def hull_rows(self, first: FootRef, second: FootRef) -> tuple[np.ndarray, np.ndarray]:
+        """``(normals, offsets)`` of the hull of two known feet, by the cache of :meth:`_polygon`."""
+        key = ("hull", 0.0, -1, foot_key(first), foot_key(second))
+        rows = self.polygon_cache.get(key)
+        if rows is None:
+            rows = self.polygon_cache[key] = self._hull(first, second)
+        return rows.normals, rows.offsets
 
     def _hull(self, first: FootRef, second: FootRef) -> SupportRows:
         """The hull of two known soles (compiled, sole_hull), made once per pair (the rows are cached)."""

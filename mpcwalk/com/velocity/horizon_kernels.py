@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .horizon import HorizonPlan, Phase, foot_key
+from .horizon import HorizonPlan, foot_key
 
 #: Largest number of rows of a sole or blend polygon.
 _BLEND_ROWS = 8
@@ -252,7 +252,8 @@ def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
     """The hulls of the plan from ``base`` on (standing, final, known pairs), stacked.
 
     Kept in the plan's polygon cache under what they depend on (the known feet from ``base - 1``
-    on, the final index), so that the cycles of one step share them.
+    on, the final index), so that the cycles of one step share them; each hull's rows are the
+    plan's :meth:`~mpcwalk.com.velocity.horizon.HorizonPlan.hull_rows` (kept per pair of feet).
     """
     feet, final = plan.feet, plan.timing.final
     key = ("hull arrays", base, len(feet), final,
@@ -260,22 +261,22 @@ def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
     cached = plan.polygon_cache.get(key)
     if cached is not None:
         return cached
-    hulls = [plan.phase_polygon(Phase.INITIAL, -1, 1.0)]
+    hulls = [plan.hull_rows(*plan.standing)]
     final_hull = -1
     if final is not None:
         final_hull = len(hulls)
-        hulls.append(plan.phase_polygon(Phase.FINAL, final, 1.0))
+        hulls.append(plan.hull_rows(feet[final - 1], feet[final]))
     double_hulls = np.full(len(feet) - base, -1, dtype=np.int64)
     for index in range(max(1, base), len(feet)):
         if feet[index - 1].slot is None and feet[index].slot is None:
             double_hulls[index - base] = len(hulls)
-            hulls.append(plan.phase_polygon(Phase.DOUBLE, index, 0.5))
-    sizes, firsts = [len(h.offsets) for h in hulls], [0]
+            hulls.append(plan.hull_rows(feet[index - 1], feet[index]))
+    sizes, firsts = [len(offsets) for _, offsets in hulls], [0]
     for size in sizes[:-1]:
         firsts.append(firsts[-1] + size)
     arrays = {
-        "hull_normals": np.concatenate([h.normals for h in hulls]),
-        "hull_offsets": np.concatenate([h.offsets for h in hulls]),
+        "hull_normals": np.concatenate([normals for normals, _ in hulls]),
+        "hull_offsets": np.concatenate([offsets for _, offsets in hulls]),
         "hull_first": np.array(firsts, dtype=np.int64), "hull_size": np.array(sizes, dtype=np.int64),
         "final_hull": final_hull, "double_hulls": double_hulls, "hull_rows": max(sizes),
         "max_rows": max(_BLEND_ROWS, max(sizes)),

@@ -24,7 +24,6 @@ stay linear). ``theta_i`` is the predicted heading, ``R`` the rotation by it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,8 +32,9 @@ from ..qp.condensed import QpProblem
 from ..qp.problem import Prediction
 from ..qp.sampling import KeySampler
 from .cycle_kernels import compiles, describe_arrays
-from .horizon import HorizonPlan, foot_key
+from .horizon import HorizonPlan
 from .kernels import assemble_cycle
+from .kinematic import kinematic_rows
 from .params import KinematicRegion, VelocityQpParameters
 
 
@@ -155,42 +155,6 @@ def describe_cycle(plan: HorizonPlan, sample: int, com_state: np.ndarray,
         stopping,
         np.zeros((0, n)) if window_headings is None else np.asarray(window_headings),
         rest_weights, rest_position, capture_normals, capture_offsets)
-
-
-def kinematic_rows(plan: HorizonPlan, region: KinematicRegion, cache: dict) -> tuple:
-    """``(normals, offsets, slot, previous)`` of the kinematic rows of the plan's variables.
-
-    Per variable footstep the region's half-planes turned to the world (``nu^T R(psi)^T``), a
-    known previous foot folded in; kept by the feet (read-only) in ``cache`` (one region's: the
-    walker's polygon cache): a step shares them.
-    """
-    feet = plan.feet
-    key = ("kinematic", *[(foot_key(feet[index]), foot_key(feet[index - 1]))
-                          for index in range(len(feet) - plan.slot_count, len(feet))])
-    cached = cache.get(key)
-    if cached is not None:
-        return cached
-    kinematic = [[], [], [], []]
-    for index in range(len(feet) - plan.slot_count, len(feet)):  # the variables: the tail
-        foot, previous = feet[index], feet[index - 1]
-        local_normals, local_offsets = region.halfplanes(foot.side)
-        cos, sin = math.cos(foot.yaw), math.sin(foot.yaw)  # displacement in the new foot's frame
-        world = local_normals @ np.array([[cos, sin], [-sin, cos]])
-        if previous.slot is None:
-            local_offsets = local_offsets + world @ previous.position
-        kinematic[0].append(world)
-        kinematic[1].append(local_offsets)
-        kinematic[2].append(np.full(len(local_offsets), foot.slot))
-        kinematic[3].append(np.full(len(local_offsets), -1 if previous.slot is None else previous.slot))
-    shapes, types = ((0, 2), (0,), (0,), (0,)), (float, float, int, int)
-    rows = tuple(np.concatenate(items).astype(kind) if items else np.zeros(shape, dtype=kind)
-                 for items, shape, kind in zip(kinematic, shapes, types))
-    for array in rows:
-        array.setflags(write=False)
-    if len(cache) >= 4096:
-        cache.clear()
-    cache[key] = rows
-    return rows
 
 
 def rest_samples(plan: HorizonPlan, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

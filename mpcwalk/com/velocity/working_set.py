@@ -219,6 +219,22 @@ UNCONSTRAINED = "unconstrained"
 SOLVED = daqp_status(1)
 
 
+class _Buffers:
+    """The loop's buffers for one number of variables and up to ``total`` rows."""
+
+    def __init__(self, variables: int, total: int):
+        self.total = total
+        self.keys = np.empty(total, dtype=np.int64)
+        self.factor = np.empty((variables, variables))
+        self.z0, self.z, self.values = np.empty(variables), np.empty(variables), np.empty(total)
+        self.member = np.empty(total, dtype=np.int32)
+        self.working = np.empty(total, dtype=np.int64)
+        self.sense = np.zeros(total, dtype=np.int32)
+        self.sub_rows = np.empty((total, variables))
+        self.sub_lower, self.sub_upper = np.empty(total), np.empty(total)
+        self.found_keys, self.found_signs = np.empty(total, dtype=np.int64), np.empty(total)
+
+
 class WorkingSet:
     """Buffers of the loop and the previous cycle's active rows, kept from cycle to cycle.
 
@@ -230,30 +246,27 @@ class WorkingSet:
         self.tolerance = primal_tolerance
         self.active_keys = np.zeros(0, dtype=np.int64)
         self.active_signs = np.zeros(0)
-        self._shape = (-1, -1)
+        self._sets: dict[int, _Buffers] = {}  # by number of variables
         self._residuals = np.zeros(5)
 
     def copy(self) -> WorkingSet:
-        """An independent copy (its own buffers; the same previous active rows)."""
+        """A copy with the same previous active rows and buffers (scratch within one solve)."""
         other = WorkingSet(self.tolerance)
         other.active_keys, other.active_signs = self.active_keys, self.active_signs
+        other._sets = self._sets
         return other
 
-    def _buffers(self, variables: int, total: int) -> None:
-        """Buffers for ``variables`` and at least ``total`` rows (the kernels read ``total`` rows)."""
-        if self._shape[0] == variables and self._shape[1] >= total:
-            return
-        total = max(total, 2 * self._shape[1]) if self._shape[0] == variables else total
-        self._shape = (variables, total)
-        self.keys = np.empty(total, dtype=np.int64)
-        self.factor = np.empty((variables, variables))
-        self.z0, self.z, self.values = np.empty(variables), np.empty(variables), np.empty(total)
-        self.member = np.empty(total, dtype=np.int32)
-        self.working = np.empty(total, dtype=np.int64)
-        self.sense = np.zeros(total, dtype=np.int32)
-        self.sub_rows = np.empty((total, variables))
-        self.sub_lower, self.sub_upper = np.empty(total), np.empty(total)
-        self.found_keys, self.found_signs = np.empty(total, dtype=np.int64), np.empty(total)
+    def _buffers(self, variables: int, total: int) -> _Buffers:
+        """Buffers for ``variables`` and at least ``total`` rows (the kernels read ``total`` rows).
+
+        One set per number of variables (a footstep variable appears and is fixed every step),
+        each kept at twice the largest row count seen.
+        """
+        held = self._sets.get(variables)
+        if held is None or held.total < total:
+            held = self._sets[variables] = _Buffers(
+                variables, total if held is None else max(total, 2 * held.total))
+        return held
 
     def solve(self, problem, cycle, period_samples: int, period_count: int,
               check_tolerance: float, solve_function):
@@ -273,30 +286,29 @@ class WorkingSet:
         """
         rows, lower, upper = problem.C, problem.l, problem.u
         variables, total = rows.shape[1], rows.shape[0]
-        self._buffers(variables, total)
+        b = self._buffers(variables, total)
         size = start(problem.H, problem.g, rows, lower, upper, self.tolerance, self.active_keys,
-                     self.active_signs, self.keys, self.factor, self.z0, self.values,
-                     self.member, self.working, self.sense, self.sub_rows, self.sub_lower,
-                     self.sub_upper, cycle.sample, cycle.zmp_steps, cycle.zmp_normals,
-                     period_samples, period_count)
+                     self.active_signs, b.keys, b.factor, b.z0, b.values, b.member, b.working,
+                     b.sense, b.sub_rows, b.sub_lower, b.sub_upper, cycle.sample, cycle.zmp_steps,
+                     cycle.zmp_normals, period_samples, period_count)
         if size < 0:
             return False, None, "NOT_CONVEX", "the Hessian is not positive definite", 0, 0, np.inf, np.inf
         if size == 0:
             self.active_keys, self.active_signs = self.active_keys[:0], self.active_signs[:0]
-            return True, self.z0.copy(), UNCONSTRAINED, "", 0, 0, 0.0, 0.0
+            return True, b.z0.copy(), UNCONSTRAINED, "", 0, 0, 0.0, 0.0
         iterations, residuals = 0, self._residuals
         for _ in range(total + 1):
             x, _, exitflag, info = solve_function(
-                None, None, self.sub_rows[:size], self.sub_upper[:size], self.sub_lower[:size],
-                self.sense[:size], primal_tol=self.tolerance)
+                None, None, b.sub_rows[:size], b.sub_upper[:size], b.sub_lower[:size],
+                b.sense[:size], primal_tol=self.tolerance)
             iterations += int(info["iterations"])
             if exitflag != 1:
                 return False, None, daqp_status(exitflag), f"daqp exit flag {exitflag} on {size} rows", \
                     iterations, 0, np.inf, np.inf
             grown = grow(x, info["lam"], size, rows, lower, upper, self.tolerance, check_tolerance,
-                         self.keys, self.factor, self.z0, self.values, self.member, self.working,
-                         self.sense, self.sub_rows, self.sub_lower, self.sub_upper, self.z,
-                         residuals, self.found_keys, self.found_signs)
+                         b.keys, b.factor, b.z0, b.values, b.member, b.working, b.sense,
+                         b.sub_rows, b.sub_lower, b.sub_upper, b.z, residuals, b.found_keys,
+                         b.found_signs)
             if grown == size:
                 break
             size = grown
@@ -309,6 +321,6 @@ class WorkingSet:
         if reason:
             return False, None, SOLVED, reason, iterations, active, primal, dual
         keyed = int(residuals[4])
-        self.active_keys = self.found_keys[:keyed].copy()
-        self.active_signs = self.found_signs[:keyed].copy()
-        return True, self.z.copy(), SOLVED, "", iterations, active, primal, dual
+        self.active_keys = b.found_keys[:keyed].copy()
+        self.active_signs = b.found_signs[:keyed].copy()
+        return True, b.z.copy(), SOLVED, "", iterations, active, primal, dual
