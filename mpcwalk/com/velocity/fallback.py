@@ -30,6 +30,7 @@ import numpy as np
 
 from ...errors import NoSolutionFound
 from ...steps.footsteps import Footstep, Side
+from .cycle_kernels import compiles
 from .horizon import HorizonPlan
 
 #: Key samples per MPC period of the second attempt.
@@ -52,24 +53,32 @@ def commits_stop(walker: Any, plan: HorizonPlan) -> bool:
 
 
 def _attempt(walker: Any, fine: bool, probe: bool):
-    """``(plan, cycle, solution, jerk, footsteps)`` of one attempt; raises NoSolutionFound."""
-    start = time.perf_counter()
-    plan, cycle = walker.describe(fine)
-    described = time.perf_counter() - start
-    solution = walker.solve(cycle, described=described)
-    jerks, footsteps = walker.builder.split(solution.x, cycle.footstep_count)
+    """``(plan, footstep variables, solution, jerk, footsteps)`` of one attempt; raises NoSolutionFound."""
+    plan, count, solution = _solve(walker, fine)
+    jerks, footsteps = walker.builder.split(solution.x, count)
     if probe and commits_stop(walker, plan) and not next_cycle_feasible(walker, plan, jerks[0],
                                                                         footsteps):
         raise NoSolutionFound("STOP_NOT_SUSTAINABLE", None, None,
                               "the cycle after the stop would have no solution")
-    return plan, cycle, solution, jerks[0], footsteps
+    return plan, count, solution, jerks[0], footsteps
+
+
+def _solve(walker: Any, fine: bool) -> tuple:
+    """``(plan, footstep variables, solution)``: the fused call (:mod:`.fused`) where it applies."""
+    if not fine and walker.fused and walker.builder.compiled and walker.qp.solver == "daqp" \
+            and compiles(walker.sampler):
+        return walker.fused_cycle.solve(walker)
+    start = time.perf_counter()
+    plan, cycle = walker.describe(fine)
+    solution = walker.solve(cycle, described=time.perf_counter() - start)
+    return plan, cycle.footstep_count, solution
 
 
 def solve_cycle(walker: Any) -> tuple[Any, ...]:
     """Run the chain (module docstring) for the walker's current cycle.
 
     Returns:
-        ``(plan, cycle, solution, jerk, footsteps, fine, deferred)``.
+        ``(plan, footstep variables, solution, jerk, footsteps, fine, deferred)``.
 
     Raises:
         NoSolutionFound: If every attempt fails (the last attempt's status).
@@ -107,10 +116,11 @@ def next_cycle_feasible(walker: Any, plan: HorizonPlan, jerk: np.ndarray,
     probe.history = walker.history.copy()
     probe.working = walker.working.copy()
     probe.reset_records()
+    probe.fused_cycle = walker.fused_cycle.probe  # arrays of its own: the walker's are still read
     probe.apply_cycle(plan, jerk, footsteps)
     for fine in (False, True):
         try:
-            probe.solve(probe.describe(fine)[1])
+            _solve(probe, fine)
             return True
         except NoSolutionFound:
             pass

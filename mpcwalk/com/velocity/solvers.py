@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -118,17 +119,30 @@ def solve_daqp_working(problem: QpProblem, cycle: VelocityCycle, working: Workin
     import daqp
 
     start = time.perf_counter()
-    ok, z, status, reason, iterations, active, primal, dual = working.solve(
-        problem, cycle, period_samples, period_count, qp.residual_tolerance, daqp.solve)
+    result = working.solve(problem, cycle, period_samples, period_count, qp.residual_tolerance,
+                           daqp.solve)
+    return working_solution(result, len(problem.u), lambda: problem, qp, index, build_time, start)
+
+
+def working_solution(result: tuple, rows: int, problem: Callable[[], QpProblem],
+                     qp: VelocityQpParameters, index: int | None, build_time: float,
+                     start: float) -> VelocitySolution:
+    """The solution of a working-set loop's ``result`` (:meth:`WorkingSet.solve`).
+
+    If the loop failed, DAQP on all the ``rows`` of ``problem()``; ``start``: when the solve
+    began (``perf_counter``).
+    """
+    ok, z, status, reason, iterations, active, primal, dual = result
     if ok:
         return VelocitySolution(z, status, "daqp", build_time, time.perf_counter() - start,
-                                iterations, active, len(problem.u), primal, dual)
+                                iterations, active, rows, primal, dual)
+    whole = problem()
     try:
-        return replace(solve_daqp(problem, qp, index), build_time=build_time)
+        return replace(solve_daqp(whole, qp, index), build_time=build_time)
     except NoSolutionFound as error:
-        raise NoSolutionFound(error.status, index, problem,
+        raise NoSolutionFound(error.status, index, whole,
                               f"on a working subset of the rows: {status} ({reason}); then on all "
-                              f"{len(problem.u)} rows: {error}") from None
+                              f"{rows} rows: {error}") from None
 
 
 def _check_numpy(white: QpProblem, w: np.ndarray, z: np.ndarray, tolerance: float):

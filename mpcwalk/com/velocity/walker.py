@@ -49,6 +49,7 @@ from .bounded import Recording, StepCache, VelocityCycleRecord
 from .command import allowed_command
 from .cycle_kernels import advance_samples
 from .fallback import FINE_POINTS, side_by_side, solve_cycle
+from .fused import FusedCycle
 from .horizon import FootRef, HorizonPlan, Timing
 from .params import KinematicRegion, VelocityCommand, VelocityQpParameters, velocity_walking_parameters
 from .problem import VelocityCycle, VelocityQp, describe_cycle
@@ -138,6 +139,7 @@ class VelocityWalker(Recording, WalkResults):
         self._ramp: tuple[tuple[float, float], int | None] = ((0.0, 0.0), None)  # from, start
         self._polygons = StepCache()  # polygon, hull and kinematic rows shared by the cycles
         self.working = WorkingSet()  # the daqp working subset's buffers and warm start
+        self.fused, self.fused_cycle = True, FusedCycle(self)  # the default cycle's one call
         self._known_steps: list[Footstep] = []  # the supports whose FootRef is made ...
         self._known_refs: list[FootRef] = []  # ... and those FootRefs (_known_feet)
         self._variable_refs: dict[tuple, FootRef] = {}  # FootRefs of variables (_variable_foot)
@@ -346,14 +348,14 @@ class VelocityWalker(Recording, WalkResults):
         """
         for _ in range(cycles):
             started = time.perf_counter()
-            plan, cycle, solution, jerk, footsteps, fine, deferred = solve_cycle(self)
+            plan, count, solution, jerk, footsteps, fine, deferred = solve_cycle(self)
             self.apply_cycle(plan, jerk, footsteps)
             self.record_cycle({
                 "cycle_time": time.perf_counter() - started,
                 "build_time": solution.build_time, "solve_time": solution.solve_time,
                 "status": solution.status, "iterations": solution.iterations,
                 "active_rows": solution.active_rows, "rows": solution.row_count,
-                "footstep_variables": cycle.footstep_count, "stop_deferred": deferred,
+                "footstep_variables": count, "stop_deferred": deferred,
                 "fine_sampling": fine,
                 "command": (self.command.vx, self.command.vy, self.command.wz)})
 
@@ -367,7 +369,7 @@ class VelocityWalker(Recording, WalkResults):
                         int(heading.origin), k, fine, states, headings)
         self.history.extend(states[:, 0, :], self._current_reference, headings)
         constant, weights = plan.cycle_centres(k, m, self.n)[:2]
-        centres = constant + weights @ footsteps if weights.shape[1] else constant
+        centres = constant + weights @ footsteps if weights.shape[1] else constant.copy()
         count = len(self.supports)
         timing, known = plan.timing, count - plan.first  # the plan counts from plan.first
         if plan.timing.final is not None and self.final is None:

@@ -219,7 +219,7 @@ UNCONSTRAINED = "unconstrained"
 SOLVED = daqp_status(1)
 
 
-class _Buffers:
+class Buffers:
     """The loop's buffers for one number of variables and up to ``total`` rows."""
 
     def __init__(self, variables: int, total: int):
@@ -246,7 +246,7 @@ class WorkingSet:
         self.tolerance = primal_tolerance
         self.active_keys = np.zeros(0, dtype=np.int64)
         self.active_signs = np.zeros(0)
-        self._sets: dict[int, _Buffers] = {}  # by number of variables
+        self._sets: dict[int, Buffers] = {}  # by number of variables
         self._residuals = np.zeros(5)
 
     def copy(self) -> WorkingSet:
@@ -256,7 +256,7 @@ class WorkingSet:
         other._sets = self._sets
         return other
 
-    def _buffers(self, variables: int, total: int) -> _Buffers:
+    def _buffers(self, variables: int, total: int) -> Buffers:
         """Buffers for ``variables`` and at least ``total`` rows (the kernels read ``total`` rows).
 
         One set per number of variables (a footstep variable appears and is fixed every step),
@@ -264,7 +264,7 @@ class WorkingSet:
         """
         held = self._sets.get(variables)
         if held is None or held.total < total:
-            held = self._sets[variables] = _Buffers(
+            held = self._sets[variables] = Buffers(
                 variables, total if held is None else max(total, 2 * held.total))
         return held
 
@@ -291,11 +291,21 @@ class WorkingSet:
                      self.active_signs, b.keys, b.factor, b.z0, b.values, b.member, b.working,
                      b.sense, b.sub_rows, b.sub_lower, b.sub_upper, cycle.sample, cycle.zmp_steps,
                      cycle.zmp_normals, period_samples, period_count)
+        return self.finish(b, size, rows, lower, upper, check_tolerance, solve_function)
+
+    def finish(self, b: Buffers, size: int, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+               check_tolerance: float, solve_function):
+        """The loop after :func:`start` gave the first subset of ``size`` rows into ``b``.
+
+        Returns:
+            As :meth:`solve`.
+        """
         if size < 0:
             return False, None, "NOT_CONVEX", "the Hessian is not positive definite", 0, 0, np.inf, np.inf
         if size == 0:
             self.active_keys, self.active_signs = self.active_keys[:0], self.active_signs[:0]
             return True, b.z0.copy(), UNCONSTRAINED, "", 0, 0, 0.0, 0.0
+        total = rows.shape[0]
         iterations, residuals = 0, self._residuals
         for _ in range(total + 1):
             x, _, exitflag, info = solve_function(
