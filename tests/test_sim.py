@@ -480,19 +480,32 @@ def test_infeasible_observed_state_gets_the_softened_qp_jerk():
     assert hard_loop.softened == 0 and len(hard_loop.failures) == 1
 
 
-def test_g1_walks_the_default_walk():
+@pytest.mark.parametrize("generator", ["qp", "preview"])
+def test_g1_walks_the_default_walk(generator):
     """On the default 10 ms contact G1's 5 cm soles roll less than gravity tips it (README, "Why G1
-    falls"): the default QP loop walks the default walk. Its sway moves landings (43 moves), so the CoM
-    ends 31.9 mm from the offline plan and within 1 cm of the moved one. With preview control it
-    still falls (5.95 s), and on the 20 ms contact the QP loop falls too (5.30 s): README."""
+    falls"), and step adjustment leaves its ankle 1.25 cm of lateral reach by the sole rule
+    (:meth:`ControlParameters.step_margins`; a 3 cm margin left none, and preview control fell at
+    5.95 s): the default loop walks the default walk with both generators. Its sway moves landings,
+    so the CoM is checked against the moved plan's end (within 1 cm; to the offline plan it ends
+    10.8 mm off with preview control, 12.5 mm with the QP: README). Throughout, the CoP recomputed
+    from the contact forces is in the hull of the loaded soles where the simulated robot has them
+    (pinocchio FK of the recorded configuration), to 1 mm (a sole rolling on its edge)."""
     from mpcwalk.sim.setup import default_plan
 
-    result = simulate(robot="g1", generator="qp")
+    from .sim_checks import cop_margins, simulated_sole_poses
+
+    result = simulate(robot="g1", generator=generator)
     assert result.summary["upright"], result.summary
     error = _error_to_moved_plan(result, default_plan(robot_walking_parameters(None, "g1")))
     assert error < 0.01
     summary = result.summary
     assert error == pytest.approx(summary.get("com_error_final_moved", summary["com_error_final"]))
+    description = robots.robot_description("g1")
+    left = simulated_sole_poses(result, description.left_foot_frame)
+    right = simulated_sole_poses(result, description.right_foot_frame)
+    samples, margins, _ = cop_margins(result, left, right, description.foot_length, description.foot_width)
+    assert len(samples) > 0.9 * result.sample_count
+    assert margins.min() > -1e-3
 
 
 def test_sim_walks_the_footsteps_a_velocity_walk_chose(tmp_path):

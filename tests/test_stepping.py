@@ -166,7 +166,73 @@ def test_parameter_errors(walk):
         shifted_plan(plan, 0, (0.1, 0.0))
     with pytest.raises(ParameterError, match="remaining"):
         touchdown_dcm([0.0, 0.0], [0.0, 0.0], OMEGA, -0.1)
-    assert ControlParameters(step_zmp_margin=0.2).step_reach(WalkingParameters()) == (0.0, 0.0)
+    with pytest.raises(ParameterError, match="step_zmp_margin_fraction"):
+        ControlParameters(step_zmp_margin_fraction=1.0)
+    with pytest.raises(ParameterError, match="step_zmp_margin_max"):
+        ControlParameters(step_zmp_margin_max=-0.01)
+    for margin in (0.07, 0.2):  # hrp2like's sole is 0.14 m wide: no lateral reach left
+        with pytest.raises(ParameterError, match="step_zmp_margin.*0.07 m"):
+            ControlParameters(step_zmp_margin=margin).step_reach(WalkingParameters())
+    assert ControlParameters(step_zmp_margin=0.069).step_reach(WalkingParameters()) == \
+        pytest.approx((0.046, 0.001))
+
+
+def _sole_half_sizes(robot):
+    """``(length / 2, width / 2)`` of ``robots/ROBOT/robot.toml``'s ``[feet]``, read with tomllib."""
+    import tomllib
+    from pathlib import Path
+
+    with open(Path(__file__).resolve().parents[1] / "robots" / robot / "robot.toml", "rb") as stream:
+        feet = tomllib.load(stream)["feet"]
+    return feet["length"] / 2, feet["width"] / 2
+
+
+@pytest.mark.parametrize("robot", ["hrp2like", "talos", "g1"])
+def test_step_reach_by_the_sole_rule(robot):
+    """The default margins are min(3 cm, half the sole's half size) per axis, the sole from the
+    robot's TOML read here independently: 3 cm on both axes of hrp2like's and Talos's soles (as
+    before the rule), 3 cm along and 1.25 cm across G1's 5 cm wide one; an explicit margin overrides."""
+    from mpcwalk.sim import ControlParameters, robot_walking_parameters
+
+    params = robot_walking_parameters(None, robot)
+    halves = _sole_half_sizes(robot)
+    assert (params.foot_length / 2, params.foot_width / 2) == pytest.approx(halves)
+    margins = ControlParameters().step_margins(params)
+    expected = {"hrp2like": (0.03, 0.03), "talos": (0.03, 0.03), "g1": (0.03, halves[1] / 2)}[robot]
+    assert margins == pytest.approx(expected)
+    assert ControlParameters().step_reach(params) == pytest.approx(np.subtract(halves, expected))
+    assert ControlParameters(step_zmp_margin=0.01).step_reach(params) == \
+        pytest.approx(np.subtract(halves, 0.01))
+    assert ControlParameters(step_zmp_margin_fraction=0.2).step_margins(params) == \
+        pytest.approx(np.minimum(0.03, 0.2 * np.array(halves)))
+
+
+def test_the_loop_gives_the_adjuster_the_reach_of_the_robots_sole(monkeypatch):
+    """G1 standing briefly: the loop's step adjuster gets the sole rule's reach of G1's TOML sole, or
+    the explicit margin's, and an explicit margin of the sole's half width is refused, naming it."""
+    pytest.importorskip("mujoco")
+    from mpcwalk.sim import ControlParameters, SimulationParameters, robot_walking_parameters, simulate
+    from mpcwalk.sim import loop
+    from mpcwalk.sim.setup import standing_plan
+
+    reaches = []
+
+    class Recording(StepAdjuster):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            reaches.append(self.reach)
+
+    monkeypatch.setattr(loop, "StepAdjuster", Recording)
+    plan = standing_plan(robot_walking_parameters(None, "g1"))
+    sim = SimulationParameters(settle_time=0.05)
+    half_length, half_width = _sole_half_sizes("g1")
+    for control, expected in ((None, (half_length - 0.03, half_width / 2)),
+                              (ControlParameters(step_zmp_margin=0.005), (half_length - 0.005, half_width - 0.005))):
+        simulate(plan, robot="g1", generator="preview", sim=sim, control=control)
+        np.testing.assert_allclose(reaches[-1], expected, atol=1e-12)
+    with pytest.raises(ParameterError, match="step_zmp_margin"):
+        simulate(plan, robot="g1", generator="preview", sim=sim,
+                 control=ControlParameters(step_zmp_margin=half_width))
 
 
 def test_clamp_landing_keeps_the_plans_own_step():

@@ -254,7 +254,11 @@ class ControlParameters:
             Talos's and G1's sway moves some landings by a centimetre or so (README, "Step
             adjustment"). False: the footsteps of the plan, as before.
         step_zmp_margin: The ankle's ZMP may move up to the stance sole's edges less this
-            margin [m] before the step moves (:meth:`step_reach`).
+            margin [m], on both axes, before the step moves (:meth:`step_reach`); None (the
+            default): the margin of the sole rule, :meth:`step_margins`.
+        step_zmp_margin_max: The sole rule's margin where the sole is large enough [m].
+        step_zmp_margin_fraction: The sole rule's margin at most, as a fraction of the sole's
+            half size on each axis, in ``[0, 1)``.
         step_lock_time: No move when the coming touchdown is nearer than this [s].
         observer: What the gains multiply: ``"lag"``, the innovation against
             :class:`~mpcwalk.sim.observer.TrackingLag`, or ``"kalman"``, the offset estimated
@@ -289,7 +293,9 @@ class ControlParameters:
     jerk_weight: float | None = None
     soft_fallback: bool = True
     step_adjustment: bool = True
-    step_zmp_margin: float = 0.03
+    step_zmp_margin: float | None = None
+    step_zmp_margin_max: float = 0.03
+    step_zmp_margin_fraction: float = 0.5
     step_lock_time: float = 0.1
     observer: str = "lag"
     kalman_sway_excitation: float = 2e-4
@@ -303,9 +309,14 @@ class ControlParameters:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ParameterError(name, getattr(self, name), "in [0, 1]")
         for name in ("com_integral_time", "feedforward_filter_time", "com_drift_time",
-                     "tracking_lag", "innovation_filter_time", "step_zmp_margin", "step_lock_time",
+                     "tracking_lag", "innovation_filter_time", "step_zmp_margin_max", "step_lock_time",
                      "innovation_notch_frequency"):
             _positive(name, getattr(self, name), allow_zero=True)
+        if self.step_zmp_margin is not None:
+            _positive("step_zmp_margin", self.step_zmp_margin, allow_zero=True)
+        if not 0.0 <= self.step_zmp_margin_fraction < 1.0:
+            raise ParameterError("step_zmp_margin_fraction", self.step_zmp_margin_fraction,
+                                 "in [0, 1) (of the sole's half size)")
         if self.jerk_weight is not None and not (math.isfinite(self.jerk_weight) and self.jerk_weight > 0.0):
             raise ParameterError("jerk_weight", self.jerk_weight, "a finite number > 0, or None")
         if self.com_drift_limit is not None and not self.com_drift_limit > 0.0:
@@ -322,10 +333,41 @@ class ControlParameters:
         if self.com_correction not in ("model", "tracking"):
             raise ParameterError("com_correction", self.com_correction, "model or tracking")
 
+    def step_margins(self, params: WalkingParameters) -> tuple[float, float]:
+        r"""ZMP margins ``(along, across)`` the stance sole [m] kept from the ankle by step adjustment.
+
+        The margin stands for the CoP tracking error of the servos and the contact (the measured
+        CoP wanders 10-14 mm rms around the planned ZMP on hrp2like, README), the sole rolling at
+        its edge: a length, 3 cm (:attr:`step_zmp_margin_max`) on hrp2like's and Talos's soles
+        (half sizes 11.5 x 7 and 10.5 x 6.5 cm). On a sole not much wider than twice that, margin
+        and reach share the half size: on G1's (half width 2.5 cm) 3 cm leaves no lateral reach,
+        every lateral deviation of the capture point moves a landing and preview control falls;
+        0 lets the QP loop fall (README, "Step adjustment"). The sole rule
+        :math:`m_i = \min(m_{max}, f h_i)`, :math:`r_i = h_i - m_i` (:math:`h_i` the half size,
+        :math:`f` :attr:`step_zmp_margin_fraction`, 0.5: the margin takes no more than the reach
+        keeps) leaves hrp2like and Talos at 3 cm and gives G1 3 cm along, 1.25 cm across. An
+        explicit :attr:`step_zmp_margin` overrides it on both axes.
+
+        Raises:
+            ParameterError: If an explicit margin is at least the sole's half size on an axis
+                (no reach there: every deviation would move the landing).
+        """
+        halves = (params.foot_length / 2, params.foot_width / 2)
+        if self.step_zmp_margin is None:
+            return tuple(min(self.step_zmp_margin_max, self.step_zmp_margin_fraction * half)
+                         for half in halves)
+        smallest = min(halves)
+        if not self.step_zmp_margin < smallest:
+            raise ParameterError("step_zmp_margin", self.step_zmp_margin,
+                                 f"< {smallest:g} m, the half size of the {params.foot_length:g} x "
+                                 f"{params.foot_width:g} m sole (a margin of the half size or more "
+                                 "leaves the ankle no reach: every deviation moves the landing)")
+        return (self.step_zmp_margin, self.step_zmp_margin)
+
     def step_reach(self, params: WalkingParameters) -> tuple[float, float]:
-        """Half sizes [m] of the ZMP offsets the ankle takes before a step moves (at least 0)."""
-        return (max(0.0, params.foot_length / 2 - self.step_zmp_margin),
-                max(0.0, params.foot_width / 2 - self.step_zmp_margin))
+        """Half sizes [m] of the ZMP offsets the ankle takes before a step moves: sole less margins."""
+        along, across = self.step_margins(params)
+        return (params.foot_length / 2 - along, params.foot_width / 2 - across)
 
     @classmethod
     def measured(cls, **changes: float) -> ControlParameters:
