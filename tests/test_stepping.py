@@ -211,8 +211,7 @@ def test_the_loop_gives_the_adjuster_the_reach_of_the_robots_sole(monkeypatch):
     """G1 standing briefly: the loop's step adjuster gets the sole rule's reach of G1's TOML sole, or
     the explicit margin's, and an explicit margin of the sole's half width is refused, naming it."""
     pytest.importorskip("mujoco")
-    from mpcwalk.sim import ControlParameters, SimulationParameters, robot_walking_parameters, simulate
-    from mpcwalk.sim import loop
+    from mpcwalk.sim import ControlParameters, SimulationParameters, loop, robot_walking_parameters, simulate
     from mpcwalk.sim.setup import standing_plan
 
     reaches = []
@@ -226,8 +225,9 @@ def test_the_loop_gives_the_adjuster_the_reach_of_the_robots_sole(monkeypatch):
     plan = standing_plan(robot_walking_parameters(None, "g1"))
     sim = SimulationParameters(settle_time=0.05)
     half_length, half_width = _sole_half_sizes("g1")
+    explicit = ControlParameters(step_zmp_margin=0.005)
     for control, expected in ((None, (half_length - 0.03, half_width / 2)),
-                              (ControlParameters(step_zmp_margin=0.005), (half_length - 0.005, half_width - 0.005))):
+                              (explicit, (half_length - 0.005, half_width - 0.005))):
         simulate(plan, robot="g1", generator="preview", sim=sim, control=control)
         np.testing.assert_allclose(reaches[-1], expected, atol=1e-12)
     with pytest.raises(ParameterError, match="step_zmp_margin"):
