@@ -116,7 +116,8 @@ class SimulationParameters:
             single support sinks 0.41-0.48 mm instead of 0.98-1.24 mm over hrp2like, Talos and
             G1; README, "Simulation") and still 20 physics steps of 0.5 ms, ten times the two
             steps MuJoCo asks for. On it hrp2like, Talos and G1 stand and walk the default walk
-            in the default loop (G1 with the QP; with preview control it falls); on 20 ms G1's
+            in the default loop (G1 with preview control since the sole rule of
+            :meth:`ControlParameters.step_margins`, at the edge: README); on 20 ms G1's
             5 cm soles roll and it falls (README, "Why G1 falls"). The 100 N acceptance push is
             survived on it with step adjustment (:attr:`ControlParameters.step_adjustment`), not
             without.
@@ -251,8 +252,7 @@ class ControlParameters:
             (:attr:`SimulationParameters.contact_time_constant`) the default loop falls after
             the 100 N acceptance push with fixed footsteps and survives it with the landings
             moved; hrp2like's nominal walks stay inside the ankle's reach and do not move, while
-            Talos's and G1's sway moves some landings by a centimetre or so (README, "Step
-            adjustment"). False: the footsteps of the plan, as before.
+            G1's sway moves some landings (README, "Step adjustment"). False: the plan's footsteps.
         step_zmp_margin: The ankle's ZMP may move up to the stance sole's edges less this
             margin [m], on both axes, before the step moves (:meth:`step_reach`); None (the
             default): the margin of the sole rule, :meth:`step_margins`.
