@@ -14,7 +14,7 @@ import pytest
 from mpcwalk.cli import main
 from mpcwalk.errors import ParameterError
 from mpcwalk.geometry import sole_rectangle
-from mpcwalk.sim.bisection import largest_survived
+from mpcwalk.sim.bisection import largest_survived, scan_grid, scan_survival
 from mpcwalk.sim.capture import capture_point_limit, finite_push_factor, lipm_omega, ray_exit_distance
 from mpcwalk.sim.lipm_push import FixedStanceLipm, project_onto_polygon
 from mpcwalk.sim.study import StudyConfig, run_study, study_tasks
@@ -71,6 +71,29 @@ def test_bisection_edges():
         largest_survived(lambda value: True, upper=0.0, tolerance=0.1)
 
 
+def test_scan_reads_a_non_monotone_test_by_hand():
+    """Survived up to 10 and again from 14 to 16: the grid 6, 8, ..., 20 gives 1 1 1 0 1 1 0 0."""
+    calls = []
+
+    def survives(value):
+        calls.append(value)
+        return value <= 10.0 or 14.0 <= value <= 16.0
+
+    grid = scan_grid(5.0, 20.0, 2.0)
+    assert grid == (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0)
+    scan = scan_survival(survives, grid)
+    assert calls == list(grid)
+    assert scan.outcomes == "11101100" and scan.flips == 3
+    assert scan.every_survived == 10.0 and scan.last_survived == 16.0
+    fallen = scan_survival(lambda value: value > 9.0, grid)  # the first one fails
+    assert fallen.every_survived is None and fallen.last_survived == 20.0 and fallen.flips == 1
+    assert scan_grid(4.0, 4.5, 2.0) == (4.0,) and scan_grid(4.5, 4.9, 2.0) == (6.0,)
+    with pytest.raises(ParameterError, match="step"):
+        scan_grid(0.0, 1.0, 0.0)
+    with pytest.raises(ParameterError, match="range"):
+        scan_grid(2.0, 1.0, 0.5)
+
+
 def pendulum(com=(0.02, 0.01), velocity=(0.0, 0.0)):
     return FixedStanceLipm(MASS, OMEGA, FOOT, np.array(com), np.array(velocity))
 
@@ -113,6 +136,26 @@ def test_study_table_on_the_pendulum_matches_its_analytic_limits():
     assert np.all(table["impulse_survived"] <= exact + 1e-9)
     np.testing.assert_allclose(table["impulse_survived"], exact, rtol=0.02)
     np.testing.assert_allclose(table["force_failed"] - table["force_survived"], 2.0, atol=2.0 + 1e-9)
+
+
+def test_scan_of_the_monotone_pendulum_agrees_with_the_bisection():
+    """On the pendulum survival is monotone in the force: the grid flips once, every push up to the
+    last one survived was survived, and it is within one grid step of the bisection's bracket."""
+    step = 1.0
+    table = run_study(StudyConfig(model="lipm", phases=("single_middle", "double"), force_tolerance=2.0,
+                                  mass=MASS, scan_step=step, scan_span=0.1), progress=False)
+    assert (table["scan_flips"] == 1).all()
+    np.testing.assert_array_equal(table["scan_impulse_every_survived"], table["scan_impulse_last_survived"])
+    every = table["scan_impulse_every_survived"] / table["push_duration"]
+    assert np.all(every >= table["force_survived"] - step - 1e-9)
+    assert np.all(every < table["force_failed"])
+    first = table["scan_force_low"]
+    assert np.all(first >= 0.9 * table["force_survived"] - 1e-9)
+    assert np.all(table["scan_trials"] == table["scan_outcomes"].str.len())
+    with pytest.raises(ParameterError, match="scan_step"):
+        StudyConfig(scan_step=-1.0)
+    with pytest.raises(ParameterError, match="scan_span"):
+        StudyConfig(scan_span=1.0)
 
 
 def test_dask_cluster_gives_the_serial_table():
@@ -183,6 +226,9 @@ def test_cli_json_csv_and_figure(tmp_path, capsys):
     assert len(records) == 1 and records[0]["direction"] == "lateral"
     assert out.read_text().splitlines()[0].startswith("robot,model,generator,direction,phase")
     assert plot.stat().st_size > 10_000
+    assert main(["push-study", "--serial", "--model", "lipm", "--directions", "lateral", "--phases",
+                 "double", "--force-tolerance", "20", "--scan-step", "10", "--no-progress"]) == 0
+    assert "scan_flips" in capsys.readouterr().out
 
 
 def test_cli_bad_input_exits_2(capsys):

@@ -21,6 +21,10 @@ SHOWN = ("generator", "direction", "phase", "push_time", "capture_point_limit", 
          "capturability_limit_2", "impulse_survived", "fraction_of_limit", "fraction_of_limit_dcm", "trials")
 
 
+#: Columns printed too when the study scanned (``--scan-step``).
+SCANNED = ("scan_impulse_every_survived", "scan_impulse_last_survived", "scan_flips")
+
+
 def add_parser(commands) -> None:
     """Register ``push-study``."""
     study = commands.add_parser("push-study", help="largest push survived, beside the capture-point limit")
@@ -43,6 +47,11 @@ def add_parser(commands) -> None:
                        help="how long each push is held [s]; the force is bisected (default: %(default)s)")
     study.add_argument("--force-tolerance", type=float, default=StudyConfig.force_tolerance,
                        help="width of the final force bracket [N] (default: %(default)s)")
+    study.add_argument("--scan-step", type=float, default=StudyConfig.scan_step,
+                       help="also test every multiple of this force [N] around the bracket: survival "
+                            "need not be monotone (default: %(default)s, no scan)")
+    study.add_argument("--scan-span", type=float, default=StudyConfig.scan_span,
+                       help="the scan's range around the bracket, a fraction of it (default: %(default)s)")
     study.add_argument("--json", action="store_true", help="print the table as JSON records")
     study.add_argument("--out", type=Path, help="write the table: FILE.csv, FILE.json or FILE.parquet")
     study.add_argument("--plot", type=Path,
@@ -68,7 +77,8 @@ def command_push_study(args: argparse.Namespace) -> int:
     config = StudyConfig(model=args.model, robot=args.robot, generators=tuple(args.generators or ()),
                          directions=tuple(args.directions), phases=tuple(args.phases),
                          support_index=args.support_index, push_duration=args.push_duration,
-                         force_tolerance=args.force_tolerance)
+                         force_tolerance=args.force_tolerance, scan_step=args.scan_step,
+                         scan_span=args.scan_span)
     check_output_flags(args, TABLE_SUFFIXES)
     if args.serial:
         table = run_study(config, None, progress=not args.no_progress)
@@ -86,5 +96,6 @@ def command_push_study(args: argparse.Namespace) -> int:
         records = json.loads(table.to_json(orient="records"))
         print(json.dumps(records, indent=1))
     else:
-        print(table[list(SHOWN)].to_string(index=False, na_rep="-", float_format=lambda v: f"{v:.3g}"))
+        shown = list(SHOWN) + [name for name in SCANNED if name in table]
+        print(table[shown].to_string(index=False, na_rep="-", float_format=lambda v: f"{v:.3g}"))
     return 0

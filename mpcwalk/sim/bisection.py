@@ -8,10 +8,15 @@ The search
 3. probes zero only when no probe was survived (the unpushed run may itself fall).
 
 The result keeps every probe, so a table can show how the bracket was found.
+
+Survival of a walking robot is not always monotone near its threshold (a push a little larger
+may be survived where a smaller one was not: the swing foot lands differently). :func:`scan_survival`
+tests that assumption on a grid around the bracket, without assuming it.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -85,3 +90,61 @@ def largest_survived(survives: Callable[[float], bool], upper: float, tolerance:
     if low is None and probe(0.0):
         low = 0.0
     return BisectionResult(low, high, tuple(probes))
+
+
+@dataclass(frozen=True)
+class ScanResult:
+    """Pass/fail on a grid of magnitudes, and what it says of the monotonicity bisection assumes.
+
+    Attributes:
+        magnitudes: The grid, increasing.
+        survived: The outcome at each magnitude.
+    """
+
+    magnitudes: tuple[float, ...]
+    survived: tuple[bool, ...]
+
+    @property
+    def every_survived(self) -> float | None:
+        """The largest grid magnitude up to which every grid magnitude was survived (None: not the first)."""
+        last = None
+        for value, passed in zip(self.magnitudes, self.survived):
+            if not passed:
+                break
+            last = value
+        return last
+
+    @property
+    def last_survived(self) -> float | None:
+        """The largest grid magnitude survived (None: none)."""
+        passed = [value for value, ok in zip(self.magnitudes, self.survived) if ok]
+        return max(passed) if passed else None
+
+    @property
+    def flips(self) -> int:
+        """How often the outcome changes along the grid (1 for a monotone test with one threshold inside)."""
+        return sum(a != b for a, b in zip(self.survived, self.survived[1:]))
+
+    @property
+    def outcomes(self) -> str:
+        """The outcomes as a string of ``1`` (survived) and ``0``, in grid order."""
+        return "".join("1" if passed else "0" for passed in self.survived)
+
+
+def scan_grid(low: float, high: float, step: float) -> tuple[float, ...]:
+    """The multiples of ``step`` in ``[low, high]`` (at least the one nearest above ``low``).
+
+    Raises:
+        ParameterError: Unless ``step > 0`` and ``0 <= low <= high``.
+    """
+    if not step > 0.0:
+        raise ParameterError("scan step", step, "must be > 0")
+    if not 0.0 <= low <= high:
+        raise ParameterError("scan range", (low, high), "0 <= low <= high")
+    first, last = math.ceil(low / step - 1e-9), math.floor(high / step + 1e-9)
+    return tuple(step * k for k in range(first, max(first, last) + 1))
+
+
+def scan_survival(survives: Callable[[float], bool], magnitudes: tuple[float, ...]) -> ScanResult:
+    """Run ``survives`` at every magnitude of the grid (no monotonicity assumed)."""
+    return ScanResult(tuple(magnitudes), tuple(bool(survives(value)) for value in magnitudes))

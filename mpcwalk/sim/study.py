@@ -41,7 +41,7 @@ from typing import Any
 
 from ..errors import ParameterError
 from ..params import WalkingParameters
-from .bisection import largest_survived
+from .bisection import largest_survived, scan_grid, scan_survival
 from .capture import finite_push_factor
 from .lipm_push import FixedStanceLipm
 from .push_setting import DIRECTIONS, PHASES, PushSetting, planned_walk, push_setting, study_steps
@@ -103,6 +103,11 @@ class StudyConfig:
             larger of its two readings) divided by the duration.
         max_expansions: Doublings of the first force while it is survived.
         mass: Mass [kg] of the pushed robot; None reads it from the robot model.
+        scan_step: After the bisection, also test every multiple of this force [N] from
+            ``(1 - scan_span)`` times the largest force survived to ``(1 + scan_span)`` times the
+            smallest that failed (:func:`~mpcwalk.sim.bisection.scan_survival`: survival need not
+            be monotone); 0: no scan.
+        scan_span: The scan's range around the bracket, as a fraction of it.
     """
 
     model: str = "mujoco"
@@ -117,6 +122,8 @@ class StudyConfig:
     first_force_factor: float = 1.5
     max_expansions: int = 2
     mass: float | None = None
+    scan_step: float = 0.0
+    scan_span: float = 0.3
 
     def __post_init__(self) -> None:
         if self.model not in MODEL_GENERATORS:
@@ -133,6 +140,10 @@ class StudyConfig:
         for name in ("push_duration", "force_tolerance", "first_force_factor"):
             if not getattr(self, name) > 0.0:
                 raise ParameterError(name, getattr(self, name), "must be > 0")
+        if not self.scan_step >= 0.0:
+            raise ParameterError("scan_step", self.scan_step, "must be >= 0 [N] (0: no scan)")
+        if not 0.0 <= self.scan_span < 1.0:
+            raise ParameterError("scan_span", self.scan_span, "in [0, 1)")
         if self.mass is not None and not self.mass > 0.0:
             raise ParameterError("mass", self.mass, "must be > 0 (or None: the robot's mass)")
 
@@ -282,6 +293,7 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
         return survived
     result = largest_survived(survives, first, config.force_tolerance, config.max_expansions)
     impulse = None if result.largest_survived is None else result.largest_survived * duration
+    scan = scan_columns(survives, result, config) if config.scan_step > 0.0 else {}
 
     def fraction(limit: float) -> float:
         return float("nan") if impulse is None or limit <= 0.0 else impulse / limit
@@ -298,9 +310,32 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
         "fraction_of_limit": fraction(limits["capture_point_limit"]),
         "fraction_of_limit_dcm": fraction(limits["capture_point_limit_dcm"]),
         "fraction_of_capturability_2": fraction(limits["capturability_limit_2"]),
-        "trials": result.evaluations, "qp_failures": qp_failures,
+        "trials": result.evaluations, "qp_failures": qp_failures, **scan,
         "task_seconds": time.perf_counter() - started,
     }
+
+
+def scan_columns(survives: Any, bracket: Any, config: StudyConfig) -> dict[str, Any]:
+    """The scan's columns of a row: survival on a force grid around the bisection's bracket.
+
+    ``scan_impulse_every_survived``: the impulse up to which every push of the grid was survived
+    (None when its first one fell); ``scan_impulse_last_survived``: the largest survived;
+    ``scan_flips``: how often the outcome changes along the grid (1: monotone there);
+    ``scan_outcomes``: the outcomes (``1`` survived, ``0`` fell) from ``scan_force_low`` up by
+    ``scan_step``; ``scan_trials``: the simulations run.
+    """
+    low = (bracket.largest_survived or 0.0) * (1.0 - config.scan_span)
+    high = (bracket.smallest_failed or bracket.largest_survived or 0.0) * (1.0 + config.scan_span)
+    scan = scan_survival(survives, scan_grid(low, high, config.scan_step))
+    duration = config.push_duration
+
+    def impulse(force: float | None) -> float | None:
+        return None if force is None else force * duration
+
+    return {"scan_step": config.scan_step, "scan_force_low": scan.magnitudes[0],
+            "scan_impulse_every_survived": impulse(scan.every_survived),
+            "scan_impulse_last_survived": impulse(scan.last_survived), "scan_flips": scan.flips,
+            "scan_outcomes": scan.outcomes, "scan_trials": len(scan.magnitudes)}
 
 
 def run_study(config: StudyConfig, client: Any | None = None, progress: bool = True):

@@ -23,8 +23,9 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
     """Grouped bars of the impulse survived, the bracket of the bisection, and the limits.
 
     One panel per push direction; in each, one group of bars per push time and one bar per
-    generator (its height the largest impulse survived, a thin line up to the smallest that
-    failed). Black ticks mark the capture-point limit ``m omega d`` from the CoM, grey ticks the
+    generator (its height the largest impulse survived by the bisection, a thin line up to the
+    smallest that failed; when the study scanned, a cross where every push of its grid was
+    survived up to). Black ticks mark the capture-point limit ``m omega d`` from the CoM, grey ticks the
     same limit from the capture point, dotted ticks the latter for a push held the study's duration,
     triangles the 2-step capturability limit on the walk's timing (:mod:`mpcwalk.sim.capturability`),
     circles the limit when the next foot lands at its planned time.
@@ -53,6 +54,10 @@ def plot_push_study(table: Any, path: str | Path, title: str | None = None) -> P
             failed = (mine["force_failed"].astype(float) * mine["push_duration"]).to_numpy()
             panel.bar(x, survived, width * 0.9, label=generator, color=f"C{number}")
             panel.vlines(x, survived, failed, color=f"C{number}", lw=1.0)
+            if "scan_impulse_every_survived" in mine:  # the grid scan's "every push up to here"
+                every = mine["scan_impulse_every_survived"].astype(float).to_numpy()
+                panel.scatter(x, every, marker="x", color="k", s=18, zorder=4,
+                              label="every push of the scan survived up to" if number == 0 else None)
         limits = rows.drop_duplicates("phase").set_index("phase").reindex(phases)
         x = np.arange(len(phases))
         dcm = limits["capture_point_limit_dcm"].to_numpy()
