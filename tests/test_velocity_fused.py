@@ -43,7 +43,7 @@ def test_fused_call_gives_the_per_stage_qp_bit_for_bit_every_cycle(name):
             fused["cycle"] = FusedCycle(walker)  # arrays of its own: the walker's not touched
         plan, cycle, problem, reference, buffers, size = per_stage(walker)
         current = walker._current_reference.copy()
-        got_plan, arrays, working, (zmp, captured, limit, total, got_size) = fused["cycle"].run(walker)
+        got_plan, (_, arrays, working), (zmp, captured, limit, total, got_size) = fused["cycle"].run(walker)
         assert np.array_equal(walker._current_reference, current)
         assert zmp == len(cycle.zmp_steps) and captured == len(cycle.capture_offsets)
         assert limit == cycle.acceleration_limit and total == len(problem.u)

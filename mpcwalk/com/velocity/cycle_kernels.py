@@ -200,3 +200,22 @@ def advance_samples(fine_from_state, fine_from_jerk, com_state, jerk, heading, r
                 states[j, a, axis] = fine[j - 1, a, axis]
     for j in range(m):
         headings[j] = heading + rate * period * max(sample + j - origin, 0)
+
+
+@njit(cache=True, nogil=True)
+def advance_recorded(fine_from_state, fine_from_jerk, com_state, jerk, heading, rate,  # pragma: no cover
+                     period, origin, sample, fine, states, headings, jerks, reference, positions,
+                     references, past_headings, held):
+    """:func:`advance_samples`, the period's ``jerks`` and the walk's history written.
+
+    The history's arrays (:class:`~mpcwalk.com.velocity.reference.WalkHistory`) receive the
+    period's CoM positions, velocity ``reference`` and headings from row ``held`` on.
+    """
+    advance_samples(fine_from_state, fine_from_jerk, com_state, jerk, heading, rate, period,
+                    origin, sample, fine, states, headings)
+    for j in range(fine.shape[0]):
+        for axis in range(2):
+            jerks[j, axis] = jerk[0, axis]
+            positions[held + j, axis] = states[j, 0, axis]
+            references[held + j, axis] = reference[j, axis]
+        past_headings[held + j] = headings[j]

@@ -40,7 +40,7 @@ from .kernels import assemble
 from .kinematic import kinematic_rows
 from .reference_kernels import references
 from .solvers import VelocitySolution, working_solution
-from .working_set import Buffers, start
+from .working_set import Buffers, grow, start
 
 _F1, _F2, _F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
 _I1, _B2, _I32 = types.int64[::1], types.boolean[:, ::1], types.int32[::1]
@@ -65,6 +65,7 @@ FIELDS = (
     ("hessian", _F2), ("gradient", _F1), ("rows", _F2), ("lower", _F1), ("upper", _F1),
     ("keys", _I1), ("factor", _F2), ("z0", _F1), ("values", _F1), ("member", _I32),
     ("working", _I1), ("sense", _I32), ("sub_rows", _F2), ("sub_lower", _F1), ("sub_upper", _F1),
+    ("z", _F1), ("found_keys", _I1), ("found_signs", _F1), ("residuals", _F1),
 )
 
 
@@ -96,7 +97,8 @@ def new_workspace(m, n, period, key_period, lengths, grid, bounds, max_accelerat
                   coefficient_buffer, out_steps, out_normals, out_offsets, out_weights, centre_constant,
                   centre_weights, rest_weights, rest_position, capture_normals, capture_offsets,
                   hessian, gradient, rows, lower, upper, keys, factor, z0, values, member, working,
-                  sense, sub_rows, sub_lower, sub_upper):  # pragma: no cover
+                  sense, sub_rows, sub_lower, sub_upper, z, found_keys, found_signs,
+                  residuals):  # pragma: no cover
     """A :class:`Workspace` of every field, in the order of :data:`FIELDS`."""
     work = structref.new(_WORKSPACE)
     work.m, work.n, work.period = m, n, period
@@ -125,7 +127,8 @@ def new_workspace(m, n, period, key_period, lengths, grid, bounds, max_accelerat
     work.keys, work.factor, work.z0 = keys, factor, z0
     work.values, work.member, work.working = values, member, working
     work.sense, work.sub_rows, work.sub_lower = sense, sub_rows, sub_lower
-    work.sub_upper = sub_upper
+    work.sub_upper, work.z, work.found_keys = sub_upper, z, found_keys
+    work.found_signs, work.residuals = found_signs, residuals
     return work
 
 
@@ -188,6 +191,15 @@ def prepare(ws, sample, com_state, heading, rate, origin, ramp_start, ramp_sampl
     return zmp, captured, limit, total, size
 
 
+@njit(cache=True, nogil=True)
+def regrow(ws, x, lam, size, total, check_tolerance):  # pragma: no cover - compiled
+    """:func:`~mpcwalk.com.velocity.working_set.grow` on the workspace's rows and subset."""
+    return grow(x, lam, size, ws.rows[:total], ws.lower[:total], ws.upper[:total], ws.tolerance,
+                check_tolerance, ws.keys, ws.factor, ws.z0, ws.values, ws.member, ws.working,
+                ws.sense, ws.sub_rows, ws.sub_lower, ws.sub_upper, ws.z, ws.residuals,
+                ws.found_keys, ws.found_signs)
+
+
 def _contiguous(array: np.ndarray, dtype: Any = float) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=dtype)
 
@@ -226,6 +238,7 @@ class FusedCycle:
         self.capacity = (key_capacity(walker.sampler, walker.double, walker.single),
                          len(walker.region.halfplanes(Side.LEFT)[1]))
         self._sets: dict[int, tuple[Workspace, dict, Buffers]] = {}
+        self.last_plan = None  # the last cycle's plan, kept while its feet and timing stay
         self.probe = self._sibling()  # the stop probe's: arrays of its own
         for fused in (self, self.probe):  # every number of variables a horizon can hold
             for footsteps in range(walker.m * walker.n // (walker.double + walker.single) + 2):
@@ -235,7 +248,7 @@ class FusedCycle:
         """The same constants, arrays of its own."""
         other = FusedCycle.__new__(FusedCycle)
         other.constants, other.walker_shape, other.capacity = self.constants, self.walker_shape, self.capacity
-        other._sets, other.probe = {}, None
+        other._sets, other.probe, other.last_plan = {}, None, None
         return other
 
     def workspace(self, footsteps: int) -> tuple[Workspace, dict, Buffers]:
@@ -266,7 +279,7 @@ class FusedCycle:
         }
         arrays.update({name: getattr(working, name) for name in (
             "keys", "factor", "z0", "values", "member", "working", "sense", "sub_rows",
-            "sub_lower", "sub_upper")})
+            "sub_lower", "sub_upper", "z", "found_keys", "found_signs", "residuals")})
         for array in arrays.values():  # the pages touched now, not in a cycle
             array.fill(0)
         names = [name for name, _ in FIELDS]
@@ -277,14 +290,22 @@ class FusedCycle:
         """Prepare the walker's current cycle (:func:`prepare`).
 
         Returns:
-            ``(plan, arrays, working, (ZMP rows, capture rows, bound, rows, subset size))``; the
-            plan keeps the centres (views of the arrays: copy what outlives the cycle).
+            ``(plan, (workspace, arrays, working), (ZMP rows, capture rows, bound, rows, subset
+            size))``; the plan keeps the centres (views of the arrays: copy what outlives the
+            cycle). A plan with the same feet (the same objects) and timing as the last one is
+            that one, so that its arrays and kinematic rows are not looked up again.
         """
-        plan = walker.horizon()
+        plan, last = walker.horizon(), self.last_plan
+        if (last is not None and last.first == plan.first and last.timing == plan.timing
+                and len(last.feet) == len(plan.feet) and all(a is b for a, b in zip(last.feet, plan.feet))):
+            plan = last  # the same feet: its arrays and kinematic rows are kept on it
+        else:
+            self.last_plan = plan
+            plan.__dict__["_kinematic"] = kinematic_rows(plan, walker.region, plan.polygon_cache)
         walking = walker.start is not None and plan.timing.final is None
         heading = walker._heading_reference()
         sample, history, command = walker.sample, walker.history, walker.command
-        kinematic = kinematic_rows(plan, walker.region, plan.polygon_cache)
+        kinematic = plan.__dict__["_kinematic"]
         work, arrays, working = self.workspace(plan.slot_count)
         from_x, from_y = heading.ramp_from
         counts = prepare(
@@ -298,7 +319,7 @@ class FusedCycle:
         constant, weights = arrays["centre_constant"], arrays["centre_weights"]
         plan.cycle_centres(sample, m, n, evaluate=lambda: (constant, weights))
         walker._current_reference = arrays["current"]
-        return plan, arrays, working, counts
+        return plan, (work, arrays, working), counts
 
     def solve(self, walker: Any) -> tuple[Any, int, VelocitySolution]:
         """``(plan, footstep variables, solution)`` of the walker's current cycle.
@@ -311,11 +332,13 @@ class FusedCycle:
         import daqp
 
         begin = time.perf_counter()
-        plan, arrays, working, (_, _, _, total, size) = self.run(walker)
+        plan, (work, arrays, working), (_, _, _, total, size) = self.run(walker)
         prepared = time.perf_counter()
         qp = walker.qp
-        result = walker.working.finish(working, size, arrays["rows"][:total], arrays["lower"][:total],
-                                       arrays["upper"][:total], qp.residual_tolerance, daqp.solve)
+        tolerance = qp.residual_tolerance
+        result = walker.working.finish(
+            working, size, arrays["rows"][:total], arrays["lower"][:total], arrays["upper"][:total],
+            tolerance, daqp.solve, lambda x, lam, size: regrow(work, x, lam, size, total, tolerance))
         solution = working_solution(result, total, lambda: whole_problem(arrays, total), qp,
                                     walker.cycle_count, prepared - begin, prepared)
         return plan, plan.slot_count, solution

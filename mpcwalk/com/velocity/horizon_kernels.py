@@ -201,22 +201,22 @@ def plan_arrays(plan: HorizonPlan, sample: int) -> dict:
     Only the feet from the one before the support at ``sample`` (``base``) are taken, so that the
     cost does not grow with the walk. Kept in the plan's polygon cache under what they depend
     on (the timing, ``base``, the feet from ``base - 1`` on), so that the cycles of a step share
-    them (read them only).
+    them (read them only); the plan keeps the last ones (by ``base``).
     """
-    cached = plan.__dict__.get("_arrays")
-    if cached is not None and cached[0] == sample:
-        return cached[1]
     feet, timing = plan.feet, plan.timing
     count = len(feet)
     base = min(max(0, timing.phase(sample)[1] - 1), count - 1)
     if timing.final is not None:
         base = min(base, timing.final - 1)
+    cached = plan.__dict__.get("_arrays")
+    if cached is not None and cached[0] == base:
+        return cached[1]
     key = ("plan arrays", base, count, timing.double, timing.single, timing.start, timing.final,
            *[foot_key(foot) for foot in feet[max(0, base - 1):]])
     arrays = plan.polygon_cache.get(key)
     if arrays is None:
         arrays = plan.polygon_cache[key] = _feet_arrays(plan, base)
-    plan.__dict__["_arrays"] = (sample, arrays)
+    plan.__dict__["_arrays"] = (base, arrays)
     return arrays
 
 

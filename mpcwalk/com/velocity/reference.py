@@ -59,7 +59,18 @@ class WalkHistory:
 
     def extend(self, positions: np.ndarray, references: np.ndarray, headings: np.ndarray) -> None:
         """Append ``(m, 2)`` positions [m], ``(m, 2)`` references [m/s], ``(m,)`` headings [rad]."""
-        held, added = self.count - self.offset, len(positions)
+        held, added = self.reserve(len(positions)), len(positions)
+        self.positions[held: held + added] = positions
+        self.references[held: held + added] = references
+        self.headings[held: held + added] = headings
+        self.count += added
+
+    def reserve(self, added: int) -> int:
+        """Room for ``added`` more samples (the arrays slid or grown); returns their first row.
+
+        The caller writes them there and adds ``added`` to :attr:`count` (:meth:`extend`).
+        """
+        held = self.count - self.offset
         if held + added > len(self.headings):
             if self.keep is not None and held > self.keep:  # slide: keep the last ``keep``
                 drop = held - self.keep
@@ -75,10 +86,7 @@ class WalkHistory:
                     new = np.zeros((size, *old.shape[1:]))
                     new[:held] = old[:held]
                     setattr(self, name, new)
-        self.positions[held: held + added] = positions
-        self.references[held: held + added] = references
-        self.headings[held: held + added] = headings
-        self.count += added
+        return held
 
 
 @dataclass(frozen=True)

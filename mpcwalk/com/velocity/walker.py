@@ -47,7 +47,7 @@ from ..qp.problem import prediction
 from ..qp.sampling import KeySampler
 from .bounded import Recording, StepCache, VelocityCycleRecord
 from .command import allowed_command
-from .cycle_kernels import advance_samples
+from .cycle_kernels import advance_recorded
 from .fallback import FINE_POINTS, side_by_side, solve_cycle
 from .fused import FusedCycle
 from .horizon import FootRef, HorizonPlan, Timing
@@ -232,9 +232,6 @@ class VelocityWalker(Recording, WalkResults):
         self._heading_cache = (key, reference)
         return reference
 
-    def _heading_at(self, sample: int) -> float:
-        return float(self._heading_reference().at(sample))
-
     def _stop_feet(self, count: int) -> tuple[bool, FootRef]:
         """``(last support beside the one before, landing beside the last)``, made once per support."""
         last, before = self.supports[count - 1], self.supports[count - 2] if count >= 2 else None
@@ -361,13 +358,15 @@ class VelocityWalker(Recording, WalkResults):
 
     def apply_cycle(self, plan: HorizonPlan, jerk: np.ndarray, footsteps: np.ndarray) -> None:
         """Apply a cycle's first jerk for one MPC period and fix the footsteps whose swing begins."""
-        k, m = self.sample, self.m
-        fine, states, headings = np.empty((m, 3, 2)), np.empty((m, 3, 2)), np.empty(m)
-        heading = self._heading_reference()
-        advance_samples(self._fine_from_state, self._fine_from_jerk, self.com_state, jerk[None],
-                        float(heading.heading), float(heading.rate), float(heading.period),
-                        int(heading.origin), k, fine, states, headings)
-        self.history.extend(states[:, 0, :], self._current_reference, headings)
+        k, m, history, final_before = self.sample, self.m, self.history, self.final
+        fine, states, headings, jerks = (np.empty((m, 3, 2)), np.empty((m, 3, 2)), np.empty(m),
+                                         np.empty((m, 2)))
+        heading, held = self._heading_reference(), history.reserve(m)
+        advance_recorded(self._fine_from_state, self._fine_from_jerk, self.com_state, jerk[None],
+                         float(heading.heading), float(heading.rate), float(heading.period),
+                         int(heading.origin), k, fine, states, headings, jerks, self._current_reference,
+                         history.positions, history.references, history.headings, held)
+        history.count += m
         constant, weights = plan.cycle_centres(k, m, self.n)[:2]
         centres = constant + weights @ footsteps if weights.shape[1] else constant.copy()
         count = len(self.supports)
@@ -385,10 +384,11 @@ class VelocityWalker(Recording, WalkResults):
             if foot.slot is not None and timing.swing_start(index) < k + m:
                 x, y = footsteps[foot.slot]
                 self.supports.append(Footstep(float(x), float(y), foot.yaw, foot.side))
-        self.record_samples(k, states, jerk, centres)
+        self.record_samples(k, states, jerk, centres, jerks)
         if len(self.supports) > count:
             self._polygons.new_step()
-        self.heading = self._heading_at(k + m)
+        heading = heading if self.final == final_before else self._heading_reference()  # a new final
+        self.heading = float(heading.at(k + m))
         self.com_state = fine[-1]
         self.sample = k + m
         self.forget_walked()

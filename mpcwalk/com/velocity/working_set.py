@@ -233,6 +233,7 @@ class Buffers:
         self.sub_rows = np.empty((total, variables))
         self.sub_lower, self.sub_upper = np.empty(total), np.empty(total)
         self.found_keys, self.found_signs = np.empty(total, dtype=np.int64), np.empty(total)
+        self.residuals = np.zeros(5)
 
 
 class WorkingSet:
@@ -247,7 +248,6 @@ class WorkingSet:
         self.active_keys = np.zeros(0, dtype=np.int64)
         self.active_signs = np.zeros(0)
         self._sets: dict[int, Buffers] = {}  # by number of variables
-        self._residuals = np.zeros(5)
 
     def copy(self) -> WorkingSet:
         """A copy with the same previous active rows and buffers (scratch within one solve)."""
@@ -294,8 +294,10 @@ class WorkingSet:
         return self.finish(b, size, rows, lower, upper, check_tolerance, solve_function)
 
     def finish(self, b: Buffers, size: int, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-               check_tolerance: float, solve_function):
+               check_tolerance: float, solve_function, regrow=None):
         """The loop after :func:`start` gave the first subset of ``size`` rows into ``b``.
+
+        ``regrow(x, lam, size)``: :func:`grow` on these rows and buffers (the call below if None).
 
         Returns:
             As :meth:`solve`.
@@ -306,7 +308,7 @@ class WorkingSet:
             self.active_keys, self.active_signs = self.active_keys[:0], self.active_signs[:0]
             return True, b.z0.copy(), UNCONSTRAINED, "", 0, 0, 0.0, 0.0
         total = rows.shape[0]
-        iterations, residuals = 0, self._residuals
+        iterations, residuals = 0, b.residuals
         for _ in range(total + 1):
             x, _, exitflag, info = solve_function(
                 None, None, b.sub_rows[:size], b.sub_upper[:size], b.sub_lower[:size],
@@ -315,10 +317,13 @@ class WorkingSet:
             if exitflag != 1:
                 return False, None, daqp_status(exitflag), f"daqp exit flag {exitflag} on {size} rows", \
                     iterations, 0, np.inf, np.inf
-            grown = grow(x, info["lam"], size, rows, lower, upper, self.tolerance, check_tolerance,
-                         b.keys, b.factor, b.z0, b.values, b.member, b.working, b.sense,
-                         b.sub_rows, b.sub_lower, b.sub_upper, b.z, residuals, b.found_keys,
-                         b.found_signs)
+            if regrow is None:
+                grown = grow(x, info["lam"], size, rows, lower, upper, self.tolerance, check_tolerance,
+                             b.keys, b.factor, b.z0, b.values, b.member, b.working, b.sense,
+                             b.sub_rows, b.sub_lower, b.sub_upper, b.z, residuals, b.found_keys,
+                             b.found_signs)
+            else:
+                grown = regrow(x, info["lam"], size)
             if grown == size:
                 break
             size = grown
