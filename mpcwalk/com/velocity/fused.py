@@ -345,7 +345,8 @@ class FusedCycle:
 
 
 def whole_problem(arrays: dict, total: int) -> QpProblem:
-    """The QP of the cycle just prepared (views of the arrays), for DAQP on all its rows."""
+    """The QP of the cycle just prepared, for DAQP on all its rows (copies: an error keeps it)."""
     size = len(arrays["gradient"])
-    return QpProblem(arrays["hessian"], arrays["gradient"], np.zeros((0, size)), np.zeros(0),
-                     arrays["rows"][:total], arrays["lower"][:total], arrays["upper"][:total])
+    return QpProblem(arrays["hessian"].copy(), arrays["gradient"].copy(), np.zeros((0, size)),
+                     np.zeros(0), arrays["rows"][:total].copy(), arrays["lower"][:total].copy(),
+                     arrays["upper"][:total].copy())
