@@ -181,11 +181,6 @@ class SupportRows:
     offsets: np.ndarray
     weights: np.ndarray
 
-    @property
-    def spread(self) -> np.ndarray:
-        """``(E,)`` ``|n_x| + |n_y|`` of every edge (the factor of the key-sample shrink)."""
-        return np.abs(self.normals).sum(axis=1)
-
 
 def foot_key(foot: FootRef) -> tuple:
     """What a foot's polygon rows depend on (kept on the foot)."""
@@ -217,8 +212,14 @@ class HorizonPlan:
     def __init__(self, feet: list[FootRef], timing: Timing, standing: tuple[Footstep, Footstep],
                  params: WalkingParameters, cache: dict | None = None, first: int = 0):
         self.feet, self.timing, self.params, self.first = feet, timing, params, first
-        self.slot_count = next((i for i, foot in enumerate(reversed(feet)) if foot.slot is None), len(feet))
-        self.standing = tuple(step if isinstance(step, FootRef) else FootRef.known(step) for step in standing)
+        count = 0  # the variables: the last feet
+        for foot in reversed(feet):
+            if foot.slot is None:
+                break
+            count += 1
+        self.slot_count = count
+        self.standing = standing if type(standing[0]) is type(standing[1]) is FootRef else tuple(
+            step if isinstance(step, FootRef) else FootRef.known(step) for step in standing)
         self._middle: FootRef | None = None
         self._cycle_centres: tuple | None = None
         self.polygon_cache: dict[tuple, SupportRows] = {} if cache is None else cache

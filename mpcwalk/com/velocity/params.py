@@ -183,11 +183,12 @@ class VelocityCommand:
 
     def __post_init__(self) -> None:
         check_finite(self)
+        object.__setattr__(self, "_zero", max(abs(self.vx), abs(self.vy), abs(self.wz)) < 1e-9)
 
     @property
     def is_zero(self) -> bool:
-        """Whether the command asks the robot to stand (every component below 1e-9)."""
-        return max(abs(self.vx), abs(self.vy), abs(self.wz)) < 1e-9
+        """Whether the command asks the robot to stand (every component below 1e-9; made once)."""
+        return self._zero
 
     @classmethod
     def of(cls, value: VelocityCommand | Sequence[float]) -> VelocityCommand:
