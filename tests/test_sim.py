@@ -485,9 +485,11 @@ def test_g1_walks_the_default_walk(generator):
     """On the default 10 ms contact G1's 5 cm soles roll less than gravity tips it (README, "Why G1
     falls"), and step adjustment leaves its ankle 1.25 cm of lateral reach by the sole rule
     (:meth:`ControlParameters.step_margins`; a 3 cm margin left none, and preview control fell at
-    5.95 s): the default loop walks the default walk with both generators. Its sway moves landings,
-    so the CoM is checked against the moved plan's end (within 1 cm; to the offline plan it ends
-    10.8 mm off with preview control, 12.5 mm with the QP: README). Throughout, the CoP recomputed
+    5.95 s): the default loop walks the default walk with both generators (preview control at the
+    edge: it falls on nearby fractions of the rule and under 0.1 mm measurement noise in 6 of 8
+    seeds, README "Step adjustment"). Its sway moves landings, so the CoM is checked against the
+    moved plan's end (within 1 cm; to the offline plan it ends 13.5 mm off with preview control,
+    12.5 mm with the QP: README). Throughout, the CoP recomputed
     from the contact forces is in the hull of the loaded soles where the simulated robot has them
     (pinocchio FK of the recorded configuration), to 1 mm (a sole rolling on its edge)."""
     from mpcwalk.sim.setup import default_plan
