@@ -1,4 +1,4 @@
-"""G1 and step adjustment's ZMP margin: python docs/sim_g1_margin.py (about 10 min on 2 workers).
+"""G1 and step adjustment's ZMP margin: python docs/sim_g1_margin.py (4-15 min on 2 workers, by the load).
 
 The sole rule of :meth:`mpcwalk.sim.ControlParameters.step_margins` gives G1 min(3 cm, f x 2.5 cm)
 across its sole (3 cm along it for f >= 0.36). Two tables, both generators, the default 10 ms

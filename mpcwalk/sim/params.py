@@ -204,7 +204,7 @@ class ControlParameters:
     falls on the default 10 ms contact under the 100 N push, with the heavier trunk, on G1 and with
     preview control. From the Kalman estimate (:meth:`estimated`) the QP loop and preview control
     pass the default walk, the heavier trunk and Talos, and the QP loop passes the 100 N push (up
-    to 140 N) and G1; preview control still falls on G1 and after the 100 N push, the QP loop falls
+    to 140 N) and G1; preview control falls on G1 and after the 100 N push, the QP loop falls
     at 160 N, which the default loop survives, and in the push study both survive less than the
     default loops (README, "Replanning from the measured state"). So it is not the default.
 
@@ -235,8 +235,8 @@ class ControlParameters:
         innovation_notch_frequency: Centre of a notch filter on the innovation [Hz] (0: none;
             :class:`~mpcwalk.sim.observer.InnovationNotch`). With ``ControlParameters.measured(
             innovation_notch_frequency=1.0, innovation_notch_quality=0.3)`` the QP loop that
-            replans from the measured state survives the 100 N acceptance push, the heavier trunk,
-            Talos and G1 (README; preview control at the seed's R still falls).
+            replans from the measured state survives the 100 N acceptance push, the heavier trunk
+            and Talos, not G1 (README; preview control at the seed's R still falls).
         innovation_notch_quality: Its quality factor ``Q`` (> 0; the band is ``frequency / Q``).
         jerk_weight: Preview control's jerk weight :math:`R` in the closed loop, its offline
             plan included (None: the seed's 1e-6; the QP's weights are its ``QpParameters``). It
