@@ -10,6 +10,10 @@ contact and the default loop:
 2. The default walk under a small measurement noise (CoM 0.1 mm, velocity 1 mm/s, seeds 1-8):
    how many of the 8 runs end upright, for f = 0.5 (the default), f = 0.99 (0.25 mm of lateral
    reach: nearly the none that the 3 cm margin left) and fixed footsteps.
+
+``python docs/sim_g1_margin.py jerk-weight`` (about 1 min): preview control at R = 1e-4
+(``ControlParameters(jerk_weight=1e-4)``) instead of the seed's 1e-6, on the default walk for a few
+fractions and under the same noise at f = 0.5.
 """
 
 from __future__ import annotations
@@ -39,18 +43,18 @@ def push_at_mid_single_support(force_y: float) -> Disturbances:
     return Disturbances(pushes=(Push(middle, 0.0, force_y, 0.1),))
 
 
-def control_for(variant) -> ControlParameters:
+def control_for(variant, jerk_weight=None) -> ControlParameters:
     if variant == "fixed":
-        return ControlParameters(step_adjustment=False)
-    return ControlParameters(step_zmp_margin_fraction=variant)
+        return ControlParameters(step_adjustment=False, jerk_weight=jerk_weight)
+    return ControlParameters(step_zmp_margin_fraction=variant, jerk_weight=jerk_weight)
 
 
-def run(job):
+def run(job, jerk_weight=None):
     generator, variant, force, seed = job
     sim = None if seed is None else SimulationParameters(measurement_noise_com=1e-4,
                                                          measurement_noise_velocity=1e-3, seed=seed)
     disturbances = push_at_mid_single_support(force) if force else None
-    result = simulate(robot="g1", generator=generator, control=control_for(variant), sim=sim,
+    result = simulate(robot="g1", generator=generator, control=control_for(variant, jerk_weight), sim=sim,
                       disturbances=disturbances)
     return job, result.summary["upright"], summary_cell(result), result.summary["max_tilt_deg"]
 
@@ -87,5 +91,30 @@ def main() -> None:
         print(f"| {name(v)} | " + " | ".join(f"{c} / {len(SEEDS)} upright" for c in counts) + " |")
 
 
+def run_slow_preview(job):
+    return run(job, jerk_weight=1e-4)
+
+
+def jerk_weight_study() -> None:
+    jobs = [("preview", v, None, None) for v in (0.3, 0.5, 0.7, 0.99)]
+    jobs += [("preview", 0.5, None, seed) for seed in SEEDS]
+    with ProcessPoolExecutor(2) as pool:
+        results = list(pool.map(run_slow_preview, jobs))
+    print("| preview control, R = 1e-4, default walk | result |")
+    print("| --- | ---: |")
+    for (_, v, _, seed), _upright, cell, tilt in results:
+        if seed is None:
+            print(f"| {name(v)} | {cell}, max tilt {tilt:.1f}° |")
+    upright = sum(up for (_, _, _, seed), up, _, _ in results if seed is not None)
+    tilts = [tilt for (_, _, _, seed), _, _, tilt in results if seed is not None]
+    print(f"| {name(0.5)}, noise seeds 1-8 | {upright} / {len(SEEDS)} upright, max tilt "
+          f"{min(tilts):.1f}-{max(tilts):.1f}° |")
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if sys.argv[1:] == ["jerk-weight"]:
+        jerk_weight_study()
+    else:
+        main()
