@@ -210,6 +210,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
         q_command = tracker.start(planned.com_position[0])
         loop_generator = LoopGenerator(generator, params, qp, control.replan_every_cycle, weights,
                                        control.soft_fallback)
+        follow = control.command_follow if generator == "qp" else None  # command_follow.py
+        followed, shift = 0, np.zeros((3, 2))
         state = loop_generator.start(reference.zmp[0])
         stab = DcmStabilizer(stabilizer, omega, period)
         predicted = state.com_state.copy()
@@ -302,6 +304,13 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             if control.acceleration_feedback and np.all(np.isfinite(seen.cop_in_world)):
                 pendulum = omega**2 * (seen.com_in_world[:2] - seen.cop_in_world)
                 observed[2] += control.acceleration_feedback * (pendulum - predicted[2])
+            if follow is not None:  # the command towards the measured state beyond a band, QP only
+                shift = follow.shift(measured - intended, omega, period, reference.support[kr],
+                                     reference.left_foot[kr][5], reference.right_foot[kr][5])
+                if shift.any():
+                    state = replace(state, com_state=state.com_state + shift)
+                    observed += shift
+                    loop_generator.held, followed = 0, followed + 1
             state, zmp_plan = loop_generator.cycle(state, observed, reference)
             offset = stab.update(measured[0], measured[1], intended[0], intended[1], zmp_plan,
                                  reference.polygon(kr))
@@ -322,7 +331,8 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
             v_command = pin.difference(body.model, q_command, q_next) / period
             filter_time = control.feedforward_filter_time
             rate = min(1.0, period / filter_time) if filter_time else 1.0
-            a_command = a_command + rate * ((v_command - v_previous) / period - a_command)
+            if not shift.any():  # a followed command's velocity step is no acceleration
+                a_command = a_command + rate * ((v_command - v_previous) / period - a_command)
             v_previous = v_command
         zmp_share = planned.zmp[kr]  # the plan's ZMP, moved with the footsteps
         if adjuster is not None and adjuster.adjustments:
@@ -357,6 +367,7 @@ def simulate(plan: FootstepPlan | None = None, params: WalkingParameters | None 
     result.summary["generator_failures"] = len(failures)
     result.summary["generator_failure_first"] = failures[0] if failures else None
     result.summary["generator_softened"] = 0 if open_loop else loop_generator.softened
+    result.summary["command_followed"] = 0 if open_loop else followed
     moves = [] if adjuster is None else adjuster.adjustments
     result.summary["step_adjustments"] = [asdict(move) for move in moves]
     if moves:  # the final CoM error to the moved plan's end (its final feet's midpoint shift)

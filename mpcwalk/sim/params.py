@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from ..errors import ParameterError
 from ..params import WalkingParameters, check_finite
+from .command_follow import CommandFollow
 
 
 def _positive(name: str, value: float, allow_zero: bool = False) -> None:
@@ -194,9 +195,8 @@ class ControlParameters:
     after cycle (which made the earlier gain-1 loop diverge within 2 s).
 
     With ``observer = "kalman"`` (:meth:`estimated`) the innovation is replaced by the offset
-    :math:`\hat d` that a steady-state Kalman filter estimates past the robot's identified sway
-    mode (:class:`~mpcwalk.sim.observer.SwayKalman`, :mod:`mpcwalk.sim.sway`): the generator
-    replans from its state plus that estimate of the LIPM state's offset.
+    :math:`\hat d` a steady-state Kalman filter estimates past the robot's identified sway mode
+    (:class:`~mpcwalk.sim.observer.SwayKalman`, :mod:`mpcwalk.sim.sway`), added to its state.
 
     The defaults (gains 0; :meth:`measured` and :meth:`estimated` for gains 1) leave the generator
     on its plan and bring the measured CoM where the plan wants it through the model-error
@@ -211,8 +211,7 @@ class ControlParameters:
     Attributes:
         position_feedback: Gain :math:`g_p` on the CoM position innovation, in ``[0, 1]``.
         velocity_feedback: Gain :math:`g_v` on the CoM velocity innovation, in ``[0, 1]``.
-        acceleration_feedback: Gain on the CoM acceleration error, in ``[0, 1]``, the measured
-            acceleration being :math:`\omega^2 (c - p)` with the measured CoP :math:`p`.
+        acceleration_feedback: Gain on the CoM acceleration error (ω²(c - p), p the CoP), in ``[0, 1]``.
         com_integral_time: Time constant of the correction that makes the measured CoM reach the
             intended one despite model errors [s] (0: off); it is also removed from the innovation.
         feedforward_filter_time: Time constant of the low-pass filter on the commanded joint
@@ -225,10 +224,8 @@ class ControlParameters:
         com_drift_time: Time constant of a slow integral of the measured CoM's error to the
             intended one, on top of the correction [s] (0: off).
         com_drift_limit: Each cycle's error enters that integral clipped per axis to this [m]
-            (anti-windup, :func:`mpcwalk.sim.observer.drift_step`; None: unclipped, the loop
-            before 1 cm became the default).
-        replan_every_cycle: Solve the QP every control cycle; otherwise once per MPC period
-            (its jerk held in between), as the QP is designed.
+            (anti-windup, :func:`mpcwalk.sim.observer.drift_step`; None: unclipped, as before).
+        replan_every_cycle: Solve the QP every control cycle (else once per MPC period, as designed).
         tracking_lag: Time constant :math:`\tau` of the first-order lag from commanded to measured
             CoM in the Smith predictor [s] (0: the measurement is expected to equal the command).
         innovation_filter_time: Time constant of a low-pass filter on the innovation [s] (0: none).
@@ -275,6 +272,8 @@ class ControlParameters:
             0.5 m/s², tried first, falls on the 100 N push (README).
         kalman_position_noise: Its position measurement noise, standard deviation [m].
         kalman_velocity_noise: Its velocity measurement noise, standard deviation [m/s].
+        command_follow: The QP loop's command follows the measured state beyond a band
+            (:class:`~mpcwalk.sim.command_follow.CommandFollow`; None: never, the default).
     """
 
     position_feedback: float = 0.0
@@ -302,6 +301,7 @@ class ControlParameters:
     kalman_offset_acceleration: float = 3e-4
     kalman_position_noise: float = 5e-4
     kalman_velocity_noise: float = 5e-3
+    command_follow: CommandFollow | None = None
 
     def __post_init__(self) -> None:
         check_finite(self)

@@ -55,11 +55,12 @@ MODEL_GENERATORS = {"mujoco": ("open-loop", "preview", "qp"), "lipm": ("fixed-st
 #: or from its Kalman estimate (``-estimated``, :meth:`~mpcwalk.sim.params.ControlParameters.estimated`),
 #: those that keep the plan's footsteps (``-fixed``, step adjustment off), and the explicit names of
 #: the loops that move them by the measured capture point (``-stepping``, :mod:`mpcwalk.sim.stepping`;
-#: the default, so ``qp-stepping`` is ``qp``).
+#: the default, so ``qp-stepping`` is ``qp``), and ``qp-follow``, whose command follows the measured
+#: state beyond a band (:class:`~mpcwalk.sim.command_follow.CommandFollow`).
 EXTRA_GENERATORS = {"mujoco": ("qp-fixed", "preview-fixed", "qp-measured", "preview-measured",
                                "qp-measured-fixed", "preview-measured-fixed", "qp-stepping",
                                "preview-stepping", "qp-measured-stepping", "qp-estimated",
-                               "preview-estimated"), "lipm": ()}
+                               "preview-estimated", "qp-follow"), "lipm": ()}
 
 
 def generator_control(name: str) -> tuple[str, Any]:
@@ -70,7 +71,8 @@ def generator_control(name: str) -> tuple[str, Any]:
 
     The suffixes: ``measured`` replans from the measured state, ``estimated`` from its Kalman
     estimate past the sway mode (:class:`~mpcwalk.sim.observer.SwayKalman`); ``fixed`` turns step adjustment
-    off, ``stepping`` names it on (the default).
+    off, ``stepping`` names it on (the default); ``follow`` makes the QP's command follow the
+    measured state beyond a band (:class:`~mpcwalk.sim.command_follow.CommandFollow`).
     """
     from .params import ControlParameters
 
@@ -80,6 +82,10 @@ def generator_control(name: str) -> tuple[str, Any]:
     stepping = {"step_adjustment": False} if "fixed" in options else \
         {"step_adjustment": True} if "stepping" in options else {}
     source = "measured" if "measured" in options else "estimated" if "estimated" in options else "plan"
+    if "follow" in options:  # the QP's command follows the measured state (command_follow.py)
+        from .command_follow import CommandFollow
+
+        stepping["command_follow"] = CommandFollow()
     control = ControlParameters.replanning_from(source, **stepping)
     return generator, control
 
