@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from mpcwalk.com.mpc import QpParameters, QpWalkingMpc
 from mpcwalk.com.online import OnlineWalker
-from mpcwalk.errors import FootstepError
+from mpcwalk.errors import FootstepError, NoSolutionFound
 from mpcwalk.params import FeasibilityLimits, WalkingParameters
 from mpcwalk.steps.footsteps import stepseq
 
@@ -106,8 +106,11 @@ def test_random_changes_while_walking(changes):
         if _feasible(dx, lateral, dyaw, step, previous):
             try:
                 walker.replace([step], first)
-            except FootstepError as error:  # only if it would change what is walked, or is late
-                assert "already under way" in str(error) or "too late" in str(error)
+            except FootstepError as error:  # only if it would change what is walked, is late,
+                # or leaves the QP without a solution when walked ahead (every back end failed)
+                cause = error.__cause__
+                assert ("already under way" in str(error) or "too late" in str(error)
+                        or (isinstance(cause, NoSolutionFound) and "proxsuite" in str(cause)))
                 assert walker.reference is reference_before
                 continue
             assert rolling.support(first) == step and rolling.support_count == first + 1

@@ -155,6 +155,10 @@ class QpWalkingMpc:
                 "terminal": q.terminal, "constraint_sampling": q.constraint_sampling,
                 "warm_start": q.warm_start}
 
+    def twin(self) -> QpWalkingMpc:
+        """A controller with the same parameters and its own warm starts and caches."""
+        return type(self)(self.params, self.qp_params, self.weights)
+
     def reset(self) -> None:
         """Forget the previous solution: the next cycle is solved cold."""
         self.fast.solver.reset()

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -27,7 +27,9 @@ from ..steps.rolling import RollingReference
 from ..trajectory import WalkTrajectory
 from .consistency import check_gains_match
 from .history import CycleRecord, History, RingHistory
+from .lookahead import refuse_unsolvable
 from .preview import PreviewController, PreviewState
+from .streaming_run import run_generator, truncate_reference  # noqa: F401  (their home was here)
 
 
 @dataclass(frozen=True)
@@ -117,74 +119,6 @@ class PreviewStreaming:
                            solve_time=elapsed)
 
 
-class _Recorder:
-    """Accumulates cycles into arrays and diagnostics."""
-
-    def __init__(self, generator: StreamingGenerator):
-        self.generator = generator
-        self.states: list[np.ndarray] = []
-        self.jerks: list[np.ndarray] = []
-        self.outputs: list[CycleOutput] = []
-        self.cycle_starts: list[int] = []
-        self.sample = 0
-
-    def add(self, output: CycleOutput, limit: int) -> None:
-        keep = max(0, min(len(output.jerks), limit - self.sample))
-        self.states.append(output.com_states[:keep])
-        self.jerks.append(output.jerks[:keep])
-        self.outputs.append(output)
-        self.cycle_starts.append(self.sample)
-        self.sample += len(output.jerks)
-
-    def trajectory(self, reference: ZmpReference) -> WalkTrajectory:
-        count = sum(len(j) for j in self.jerks)
-        if count < reference.sample_count:
-            reference = truncate_reference(reference, count)
-        states = np.concatenate(self.states) if self.states else np.zeros((0, 3, 2))
-        jerks = np.concatenate(self.jerks) if self.jerks else np.zeros((0, 2))
-        outputs = self.outputs
-        fallbacks = [i for i, o in enumerate(outputs) if o.fell_back]
-        diagnostics = {
-            "cycle_times": np.array([o.cycle_time for o in outputs]),
-            "build_times": np.array([o.build_time for o in outputs]),
-            "solve_times": np.array([o.solve_time for o in outputs]),
-            "iterations": np.array([o.iterations for o in outputs]),
-            "statuses": [o.status for o in outputs],
-            "attempts": [list(o.attempts) for o in outputs],
-            "active_rows": np.array([o.active_rows for o in outputs]),
-            "fallbacks": {"count": len(fallbacks), "cycles": fallbacks},
-            "cycle_samples": np.array(self.cycle_starts),
-            "samples_per_cycle": self.generator.cycle_samples,
-        }
-        describe = getattr(self.generator, "describe", None)
-        diagnostics.update(describe() if describe else {})
-        return WalkTrajectory.from_states(reference, states, jerks, self.generator.name, diagnostics)
-
-
-def truncate_reference(reference: ZmpReference, count: int) -> ZmpReference:
-    """The first ``count`` samples of a reference (same schedule)."""
-    return replace(reference, time=reference.time[:count], zmp=reference.zmp[:count],
-                   phase_index=reference.phase_index[:count],
-                   left_foot=reference.left_foot[:count], right_foot=reference.right_foot[:count])
-
-
-def run_generator(generator: StreamingGenerator, reference: ZmpReference,
-                  initial: Any | None = None) -> WalkTrajectory:
-    """Run a streaming generator over a whole reference, from rest above ``reference.zmp[0]``.
-
-    Returns:
-        The trajectory; ``diagnostics`` holds per-cycle ``cycle_times`` [s], ``statuses``,
-        ``fallbacks`` (``count``, ``cycles``) and the generator's settings.
-    """
-    recorder = _Recorder(generator)
-    state = initial if initial is not None else generator.initial_state(reference.zmp[0])
-    while recorder.sample < reference.sample_count:
-        output = generator.cycle(state, reference)
-        recorder.add(output, reference.sample_count)
-        state = output.state
-    return recorder.trajectory(reference)
-
-
 class OnlineWalker:
     """Walks for as long as a planner appends or replaces the footsteps that have not started.
 
@@ -193,8 +127,10 @@ class OnlineWalker:
     support under way, :func:`~mpcwalk.steps.footsteps.check_continuation`) and must leave the
     samples already walked unchanged; otherwise it raises
     :class:`~mpcwalk.errors.FootstepError` naming the step, and the walker keeps walking the
-    old plan. :meth:`check_change` runs the same checks without changing anything (for a
-    planner, or a velocity command, to try a change first).
+    old plan. A generator with a ``twin`` (the QP) also walks the change ahead on its twin,
+    from the walker's state to the end of the plan, and the change is refused if a cycle would
+    have no solution (:func:`~mpcwalk.com.lookahead.refuse_unsolvable`). :meth:`check_change`
+    runs the same checks without changing anything (for a planner to try a change first).
 
     Memory and cost do not grow with the walk: the reference is a window from the phase under
     way to the end of the plan (:class:`~mpcwalk.steps.rolling.RollingReference`; a change
@@ -219,19 +155,21 @@ class OnlineWalker:
         history: Where cycles are recorded (a :class:`~mpcwalk.com.history.RingHistory` of
             ``history_seconds`` if None).
         on_cycle: Called with every cycle's record, after it is recorded.
+        look_ahead: Walk every change ahead on the generator's twin (if it has one).
     """
 
     def __init__(self, generator: StreamingGenerator, plan: FootstepPlan,
                  params: WalkingParameters | None = None, *, limits: FeasibilityLimits | None = None,
                  lead_time: float = 0.0, history_seconds: float = 10.0,
                  history: History | None = None,
-                 on_cycle: Callable[[CycleRecord], None] | None = None):
+                 on_cycle: Callable[[CycleRecord], None] | None = None, look_ahead: bool = True):
         self.generator = generator
         self.params = params = params or WalkingParameters()
         self.rolling = RollingReference(plan, params, limits, lead_time)
         self.history = history if history is not None else RingHistory(
             history_seconds, params.sampling_period, generator.cycle_samples)
         self.on_cycle = on_cycle
+        self.twin = generator.twin() if look_ahead and hasattr(generator, "twin") else None
         self.state = generator.initial_state(self.reference.zmp[0])
         if hasattr(generator, "reset"):
             generator.reset()
@@ -281,7 +219,7 @@ class OnlineWalker:
                 the support count appends).
         """
         first = self.first_open_support() if first_index is None else first_index
-        self.rolling.check(first, steps, self._sample)
+        self._change(first, steps, keep=False)
 
     def replace(self, steps: Sequence[Footstep], first_index: int | None = None) -> None:
         """Replace the supports from walk index ``first_index`` (the first open one if None).
@@ -291,11 +229,25 @@ class OnlineWalker:
                 the past; the plan is then unchanged.
         """
         first = self.first_open_support() if first_index is None else first_index
-        self.rolling.change(first, steps, self._sample)
+        self._change(first, steps)
+
+    def _change(self, first: int, steps: Sequence[Footstep], keep: bool = True) -> None:
+        """Make the change (``keep=False``: only try it); a refused change is taken back."""
+        rolling = self.rolling
+        saved = rolling.saved()
+        reference = rolling.change(first, steps, self._sample)
+        try:
+            if self.twin is not None:
+                refuse_unsolvable(self.twin, self.state, reference, first)
+        except FootstepError:
+            rolling.restore(saved)
+            raise
+        if not keep:
+            rolling.restore(saved)
 
     def append(self, steps: Sequence[Footstep]) -> None:
         """Add supports after the last one (checked from it; see :meth:`replace`)."""
-        self.rolling.change(self.rolling.support_count, steps, self._sample)
+        self._change(self.rolling.support_count, steps)
 
     def replan(self, plan: FootstepPlan) -> None:
         """Switch to ``plan``, replacing the supports from the first that differs.
@@ -312,7 +264,7 @@ class OnlineWalker:
         if same == len(current) == len(new):
             return
         first = max(same, 1)
-        self.rolling.change(self.support_offset + first, new[first:], self._sample)
+        self._change(self.support_offset + first, new[first:])
 
     def apply_command(self, command: Any) -> None:
         """Apply a text command (a line, or a value parsed by :mod:`mpcwalk.steps.commands`).

@@ -240,6 +240,16 @@ class RollingReference:
         self.reference = self._snapshot()
         return self.reference
 
+    def saved(self) -> tuple:
+        """What :meth:`change` replaces, for :meth:`restore` (a change tried, then taken back)."""
+        return (self._phases, self._supports, self._zmp, self._left, self._right,
+                self.rebuilt_samples, self.rebuilt_phases, self.reference)
+
+    def restore(self, saved: tuple) -> None:
+        """Undo the changes made since :meth:`saved` gave ``saved`` (nothing forgotten since)."""
+        (self._phases, self._supports, self._zmp, self._left, self._right,
+         self.rebuilt_samples, self.rebuilt_phases, self.reference) = saved
+
     def forget_before(self, sample: int) -> bool:
         """Drop the phases that ended before ``sample`` (the phase ending at it is kept).
 

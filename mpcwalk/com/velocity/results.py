@@ -20,7 +20,7 @@ from ...params import WalkingParameters
 from ...steps.footsteps import FootstepPlan
 from ...steps.reference import ZmpReference, zmp_reference
 from ...trajectory import WalkTrajectory
-from ..online import truncate_reference
+from ..streaming_run import truncate_reference
 from .diagnostics import cycle_diagnostics
 
 
