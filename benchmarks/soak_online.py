@@ -86,10 +86,14 @@ class Planner:
         return time.perf_counter() - start, time.process_time() - cpu
 
 
-def soak(generator: str, cycles: int, window: int, lookahead: int, changes_out=None):
-    """Run the soak; yield one row per window (and write every change to ``changes_out``)."""
+def soak(generator: str, cycles: int, window: int, lookahead: int, changes_out=None,
+         look_ahead: bool = True):
+    """Run the soak; yield one row per window (and write every change to ``changes_out``).
+
+    ``look_ahead``: the walker walks every change ahead on the QP's twin (the default).
+    """
     plan = stepseq([(0, 0.095, 0), (0.15, -0.19, 4), (0.15, 0.19, 4)], PARAMS)
-    walker = OnlineWalker(make_generator(generator), plan, PARAMS)
+    walker = OnlineWalker(make_generator(generator), plan, PARAMS, look_ahead=look_ahead)
     planner = Planner(walker, lookahead)
     cycle_times = np.empty(window)
     cycle_cpu = np.empty(window)
@@ -140,6 +144,8 @@ def main() -> None:
     parser.add_argument("--lookahead", type=int, default=3, help="supports planned ahead")
     parser.add_argument("--csv", help="write the rows to this CSV file")
     parser.add_argument("--changes-csv", help="write every change (supports, change_us, after_us)")
+    parser.add_argument("--no-look-ahead", action="store_true",
+                        help="changes are not walked ahead on the QP's twin")
     args = parser.parse_args()
     rows = []
     writer = None
@@ -148,7 +154,8 @@ def main() -> None:
     if changes is not None:
         changes.write("supports,change_us,change_cpu_us,first_cycle_after_us,first_cycle_after_cpu_us\n")
     try:
-        for row in soak(args.generator, args.cycles, args.window, args.lookahead, changes):
+        for row in soak(args.generator, args.cycles, args.window, args.lookahead, changes,
+                        not args.no_look_ahead):
             rows.append(row)
             if stream is not None:
                 if writer is None:
