@@ -40,11 +40,11 @@ def test_fused_call_gives_the_per_stage_qp_bit_for_bit_every_cycle(name):
 
     def compare(walker):
         if "cycle" not in fused:
-            fused["cycle"] = FusedCycle(walker)  # arrays of its own: the walker's not touched
+            fused["cycle"] = FusedCycle(walker)  # arrays of its own (it sets the walker's reference)
         plan, cycle, problem, reference, buffers, size = per_stage(walker)
         current = walker._current_reference.copy()
         got_plan, (_, arrays, working), (zmp, captured, limit, total, got_size) = fused["cycle"].run(walker)
-        assert np.array_equal(walker._current_reference, current)
+        assert np.array_equal(walker._current_reference, current)  # by value: the same reference
         assert zmp == len(cycle.zmp_steps) and captured == len(cycle.capture_offsets)
         assert limit == cycle.acceleration_limit and total == len(problem.u)
         assert np.array_equal(arrays["hessian"], problem.H) and np.array_equal(arrays["gradient"], problem.g)
@@ -54,6 +54,8 @@ def test_fused_call_gives_the_per_stage_qp_bit_for_bit_every_cycle(name):
         assert relative_gap(arrays["hessian"], reference.H) < 1e-12
         assert relative_gap(arrays["rows"][:total], reference.C) < 1e-12
         assert relative_gap(arrays["upper"][:total], reference.u) < 1e-12
+        assert relative_gap(arrays["gradient"], reference.g) < 1e-12
+        assert relative_gap(arrays["lower"][:total], reference.l) < 1e-12
         assert got_size == size
         for field in ("sub_rows", "sub_lower", "sub_upper", "sense", "working"):
             assert np.array_equal(getattr(working, field)[:size], getattr(buffers, field)[:size])
@@ -70,16 +72,20 @@ def test_fused_call_gives_the_per_stage_qp_bit_for_bit_every_cycle(name):
     assert counts["stopping"] > 10 and counts["footsteps"] >= {0, 1, 2} and counts["subset"] > 10
 
 
-@pytest.mark.parametrize(("command", "stop_time"), [
-    ((0.2, 0.0, 0.0), 6.0),  # a stop whose commit is probed
-    ((0.0, 0.1, 0.0), 6.4),  # a deferred stop
-    ((0.1, -0.08, 0.25), 6.5),  # finer key samples once
+@pytest.mark.parametrize(("command", "stop_time", "case"), [
+    ((0.2, 0.0, 0.0), 6.0, "probe"),  # a stop whose commit is probed
+    ((0.0, 0.1, 0.0), 6.4, "stop_deferred"),  # a deferred stop
+    ((0.1, -0.08, 0.25), 6.5, "fine_sampling"),  # finer key samples once
 ])
-def test_fused_walks_equal_per_stage_walks(command, stop_time):
-    walks = []
+def test_fused_walks_equal_per_stage_walks(command, stop_time, case, monkeypatch):
+    walks, probes = [], []
     for fused in (True, False):
         walker = VelocityWalker()
         walker.fused = fused
+        if fused:  # count the stop probe's fused solves
+            solve = walker.fused_cycle.probe.solve
+            monkeypatch.setattr(walker.fused_cycle.probe, "solve",
+                                lambda w, solve=solve: probes.append(1) or solve(w))
         walker.set_velocity(*command)
         walker.advance_to(stop_time)
         walker.set_velocity(0.0, 0.0, 0.0)
@@ -94,6 +100,10 @@ def test_fused_walks_equal_per_stage_walks(command, stop_time):
                 "stop_deferred", "fine_sampling"):
         assert [c[key] for c in a._cycles] == [c[key] for c in b._cycles], key
     assert a.final is not None
+    if case == "probe":
+        assert probes
+    else:  # the case named happened
+        assert any(c[case] for c in a._cycles)
 
 
 def test_fused_subset_failure_falls_back_to_all_rows(monkeypatch):
@@ -122,3 +132,27 @@ def test_fused_subset_failure_falls_back_to_all_rows(monkeypatch):
     assert failed._cycles[-1]["status"] == normal._cycles[-1]["status"] == "DAQP_SOLVED"
     jerks, expected = failed._jerks[-1], normal._jerks[-1]
     assert np.abs(jerks - expected).max() < 1e-9 * max(1.0, np.abs(expected).max())
+
+
+def test_a_cycle_without_solution_reports_every_attempt(monkeypatch):
+    """Every DAQP call fails (injected): the error names the fused attempt and the finer one."""
+    import daqp
+
+    from mpcwalk.errors import NoSolutionFound
+
+    walker = VelocityWalker()
+    walker.set_velocity(0.25, 0.0, 0.0)
+    walker.advance_to(2.0)
+    original = daqp.solve
+
+    def failing(*args, **kwargs):
+        x, fval, _, info = original(*args, **kwargs)
+        return x, fval, -1, info  # DAQP_INFEASIBLE
+
+    monkeypatch.setattr(daqp, "solve", failing)
+    with pytest.raises(NoSolutionFound) as caught:
+        walker.advance()
+    error = caught.value
+    assert len(error.attempts) == 2 and error.__cause__ is not None
+    assert all("INFEASIBLE" in attempt for attempt in error.attempts)
+    assert str(error.__cause__) == error.attempts[0] and str(error) == error.attempts[1]

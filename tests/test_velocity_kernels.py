@@ -146,7 +146,7 @@ def test_two_sole_hull_equals_geometry_halfplanes_of_scipy_hull():
 
 def test_kinematic_rows_kept_per_step_equal_fresh_ones_every_cycle():
     """The kinematic rows kept in the walker's cache equal rows made afresh (an empty cache)."""
-    from mpcwalk.com.velocity.problem import kinematic_rows
+    from mpcwalk.com.velocity.kinematic import kinematic_rows
 
     checked = 0
 
@@ -280,6 +280,44 @@ def test_advance_samples_equals_rollout_and_heading_reference():
         assert np.abs(fine - expected).max() < 1e-12 * max(1.0, np.abs(expected).max())
         assert np.array_equal(states, np.concatenate([state[None], fine[:-1]]))
         assert np.array_equal(headings, heading.at(np.arange(sample, sample + m)))
+
+
+def test_advance_recorded_equals_advance_samples_and_history_extend():
+    """The walker's compiled apply with its history writes (cycle_kernels.advance_recorded, the
+    rows from WalkHistory.reserve) equals advance_samples plus WalkHistory.extend, period after
+    period, on a bounded history that slides and on one that grows."""
+    from mpcwalk.com.velocity.cycle_kernels import advance_recorded, advance_samples
+    from mpcwalk.com.velocity.reference import WalkHistory
+
+    walker = VelocityWalker()
+    m = walker.m
+    generator = np.random.default_rng(5)
+    for keep in (3 * m, None):
+        compiled, reference = WalkHistory(capacity=2 * m, keep=keep), WalkHistory(capacity=2 * m, keep=keep)
+        for period in range(12):
+            state, jerk = generator.normal(size=(3, 2)), generator.normal(size=(1, 2))
+            velocity = generator.normal(size=(m, 2))
+            heading, rate, sample = generator.uniform(-3, 3), generator.uniform(-1, 1), period * m
+            arrays = [np.empty((m, 3, 2)), np.empty((m, 3, 2)), np.empty(m)]
+            expected = [np.empty((m, 3, 2)), np.empty((m, 3, 2)), np.empty(m)]
+            jerks = np.empty((m, 2))
+            held = compiled.reserve(m)
+            advance_recorded(walker._fine_from_state, walker._fine_from_jerk, state, jerk, heading,
+                             rate, 0.005, 0, sample, *arrays, jerks, velocity, compiled.positions,
+                             compiled.references, compiled.headings, held)
+            compiled.count += m
+            advance_samples(walker._fine_from_state, walker._fine_from_jerk, state, jerk, heading,
+                            rate, 0.005, 0, sample, *expected)
+            reference.extend(expected[1][:, 0], velocity, expected[2])
+            for got, want in zip(arrays, expected):
+                assert np.array_equal(got, want)
+            assert np.array_equal(jerks, np.repeat(jerk, m, axis=0))
+            assert (compiled.count, compiled.offset) == (reference.count, reference.offset)
+            rows = compiled.count - compiled.offset
+            for name in ("positions", "references", "headings"):
+                assert np.array_equal(getattr(compiled, name)[:rows], getattr(reference, name)[:rows])
+        if keep is not None:
+            assert compiled.offset > 0  # it slid
 
 
 def test_compiled_describe_equals_numpy_with_one_sample_per_period():

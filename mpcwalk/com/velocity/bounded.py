@@ -187,14 +187,14 @@ class Recording:
             self.history_seconds, self.params.sampling_period, self.m)
 
     def record_samples(self, first: int, states: np.ndarray, jerk: np.ndarray,
-                       centres: np.ndarray, jerks: np.ndarray | None = None) -> None:
+                       centres: np.ndarray, jerks: np.ndarray) -> None:
         """Keep one cycle's samples: ``(m, 3, 2)`` states, its ``(2,)`` jerk, ``(m, 2)`` centres.
 
-        ``jerks``: the ``(m, 2)`` jerk of every sample, if already made (kept: a new array).
+        ``jerks``: the ``(m, 2)`` jerk of every sample (kept: a new array each cycle).
         """
         if self.records is None:
             self._states.append(states)
-            self._jerks.append(np.repeat(jerk[None], len(states), axis=0) if jerks is None else jerks)
+            self._jerks.append(jerks)
             self._centres.extend(centres)
         else:
             self.records.add_samples(states, jerk, centres)

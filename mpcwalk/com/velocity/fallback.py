@@ -81,26 +81,29 @@ def solve_cycle(walker: Any) -> tuple[Any, ...]:
         ``(plan, footstep variables, solution, jerk, footsteps, fine, deferred)``.
 
     Raises:
-        NoSolutionFound: If every attempt fails (the last attempt's status).
+        NoSolutionFound: If every attempt fails: the last attempt's, its ``attempts`` the
+            messages of every attempt in order, the first attempt's error its ``__cause__``.
     """
+    failures = []
     for fine in (False, True):
         try:
             return (*_attempt(walker, fine, probe=True), fine, False)
         except NoSolutionFound as error:
-            failure = error
+            failures.append(error)
     stopping = walker.start is not None and walker.final is None and walker.command.is_zero
-    if not stopping:
-        raise failure
-    walker.defer_stop = True
-    try:
-        for fine in (False, True):
-            try:
-                return (*_attempt(walker, fine, probe=False), fine, True)
-            except NoSolutionFound as error:
-                failure = error
-    finally:
-        walker.defer_stop = False
-    raise failure
+    if stopping:
+        walker.defer_stop = True
+        try:
+            for fine in (False, True):
+                try:
+                    return (*_attempt(walker, fine, probe=False), fine, True)
+                except NoSolutionFound as error:
+                    failures.append(error)
+        finally:
+            walker.defer_stop = False
+    failure = failures[-1]
+    failure.attempts = tuple(str(error) for error in failures)
+    raise failure from failures[0] if len(failures) > 1 else None
 
 
 def next_cycle_feasible(walker: Any, plan: HorizonPlan, jerk: np.ndarray,

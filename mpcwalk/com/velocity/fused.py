@@ -32,10 +32,11 @@ import numpy as np
 from numba import njit, types
 from numba.experimental import structref
 
+from ...errors import MpcwalkError
 from ...steps.footsteps import Side
 from ..qp.condensed import QpProblem
 from .cycle_kernels import describe, key_capacity
-from .horizon_kernels import plan_arrays
+from .horizon_kernels import BLEND_ROWS, plan_arrays
 from .kernels import assemble
 from .kinematic import kinematic_rows
 from .reference_kernels import references
@@ -261,8 +262,8 @@ class FusedCycle:
     def _make(self, footsteps: int) -> tuple[Workspace, dict, Buffers]:
         m, n, windows = self.walker_shape
         keys, kinematic = self.capacity
-        zmp = 8 * keys  # a blend of two turned soles, a two-sole hull: at most 8 rows a key sample
-        total = zmp + 2 * n + footsteps * kinematic + 8  # acceleration, kinematic, capture rows
+        zmp = BLEND_ROWS * keys  # a blend of two turned soles, a two-sole hull: at most 8 rows
+        total = zmp + 2 * n + footsteps * kinematic + BLEND_ROWS  # acceleration, kinematic, capture
         size = 2 * n + 2 * footsteps
         working = Buffers(size, total)
         arrays = {
@@ -273,7 +274,7 @@ class FusedCycle:
             "out_offsets": np.empty(zmp), "out_weights": np.zeros((zmp, footsteps)),
             "centre_constant": np.empty((m + n, 2)), "centre_weights": np.empty((m + n, footsteps)),
             "rest_weights": np.empty(n), "rest_position": np.empty(2),
-            "capture_normals": np.empty((8, 2)), "capture_offsets": np.empty(8),
+            "capture_normals": np.empty((BLEND_ROWS, 2)), "capture_offsets": np.empty(BLEND_ROWS),
             "hessian": np.empty((size, size)), "gradient": np.empty(size),
             "rows": np.empty((total, size)), "lower": np.empty(total), "upper": np.empty(total),
         }
@@ -302,18 +303,22 @@ class FusedCycle:
         else:
             self.last_plan = plan
             plan.__dict__["_kinematic"] = kinematic_rows(plan, walker.region, plan.polygon_cache)
-        walking = walker.start is not None and plan.timing.final is None
+        walking = walker._walking(plan)
         heading = walker._heading_reference()
         sample, history, command = walker.sample, walker.history, walker.command
         kinematic = plan.__dict__["_kinematic"]
         work, arrays, working = self.workspace(plan.slot_count)
         from_x, from_y = heading.ramp_from
+        data = plan_arrays(plan, sample)
+        if data["max_rows"] > BLEND_ROWS:  # compiled code does not check bounds: never write past
+            raise MpcwalkError(f"a support polygon of {data['max_rows']} rows; the fused velocity "
+                               f"cycle is sized for at most {BLEND_ROWS} (two rectangular soles)")
         counts = prepare(
             work, sample, walker.com_state, float(heading.heading), float(heading.rate),
             int(heading.origin), int(heading.ramp_start), int(heading.ramp_samples), float(from_x),
             float(from_y), float(command.vx), float(command.vy), history.positions,
             history.references, history.headings, int(history.count), int(history.offset),
-            walking, *plan_arrays(plan, sample)["plan"], *kinematic, walker.working.active_keys,
+            walking, *data["plan"], *kinematic, walker.working.active_keys,
             walker.working.active_signs)
         m, n = walker.m, walker.n
         constant, weights = arrays["centre_constant"], arrays["centre_weights"]

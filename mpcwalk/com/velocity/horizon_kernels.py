@@ -27,8 +27,8 @@ from numba import njit
 
 from .horizon import HorizonPlan, foot_key
 
-#: Largest number of rows of a sole or blend polygon.
-_BLEND_ROWS = 8
+#: Largest number of rows of a sole or blend polygon (the fused workspace is sized with it).
+BLEND_ROWS = 8
 
 
 @njit(cache=True, nogil=True)
@@ -71,7 +71,7 @@ def zmp_rows(sample, steps, coefficients, limit, margin, double, single, start, 
     """
     f = out_weights.shape[1]
     row = 0
-    normals = np.empty((_BLEND_ROWS, 2))
+    normals = np.empty((BLEND_ROWS, 2))
     for key in range(steps.shape[0]):
         step = steps[key]
         kind, index, progress = phase_of(sample + step, double, single, start, final)
@@ -279,7 +279,7 @@ def _hull_arrays(plan: HorizonPlan, base: int) -> dict:
         "hull_offsets": np.concatenate([offsets for _, offsets in hulls]),
         "hull_first": np.array(firsts, dtype=np.int64), "hull_size": np.array(sizes, dtype=np.int64),
         "final_hull": final_hull, "double_hulls": double_hulls, "hull_rows": max(sizes),
-        "max_rows": max(_BLEND_ROWS, max(sizes)),
+        "max_rows": max(BLEND_ROWS, max(sizes)),
     }
     plan.polygon_cache[key] = arrays
     return arrays

@@ -4,7 +4,9 @@ Both condensed back ends solve the problem in whitened variables
 (:mod:`~mpcwalk.com.velocity.whitening`): the same minimiser, a Hessian equal to the identity, so
 that proxsuite's absolute tolerances mean the same on footsteps and jerks.
 
-- ``daqp``: with the compiled builder (the default), :func:`solve_daqp_working`: constraint
+- ``daqp``: by default the fused cycle (:meth:`~mpcwalk.com.velocity.fused.FusedCycle.solve`,
+  then :func:`working_solution`); on the per-stage path (``walker.fused = False``, finer key
+  samples), :func:`solve_daqp_working`. Both run constraint
   generation (:mod:`~mpcwalk.com.velocity.working_set`), DAQP's stateless ``daqp.solve`` on a
   working subset of the rows until no row is violated, its own KKT check
   (:func:`~mpcwalk.com.qp.active_set.kkt_rejection`), status ``unconstrained`` when the
@@ -53,7 +55,9 @@ class VelocitySolution:
         x: ``(2 N + 2 F,)`` decision variables ``(u_x, u_y, f_x, f_y)``.
         status: Solver status of the kept solution.
         solver: Back end name.
-        build_time: Time to describe and build the QP [s].
+        build_time: Time to describe and build the QP [s]; on the fused path it also holds the
+            working set's start (its Cholesky factor and first subset), which the per-stage path
+            counts in ``solve_time``.
         solve_time: Time in the solver and the check [s].
         iterations: Solver iterations (0 when unknown).
         active_rows: Inequality rows active at the solution (nonzero multiplier, or within
