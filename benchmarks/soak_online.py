@@ -90,7 +90,8 @@ def soak(generator: str, cycles: int, window: int, lookahead: int, changes_out=N
          look_ahead: bool = True):
     """Run the soak; yield one row per window (and write every change to ``changes_out``).
 
-    ``look_ahead``: the walker walks every change ahead on the QP's twin (the default).
+    ``lookahead``: supports the planner keeps planned; ``look_ahead``: the walker walks every
+    change ahead on the QP's twin (the default; not the same look-ahead).
     """
     plan = stepseq([(0, 0.095, 0), (0.15, -0.19, 4), (0.15, 0.19, 4)], PARAMS)
     walker = OnlineWalker(make_generator(generator), plan, PARAMS, look_ahead=look_ahead)

@@ -47,6 +47,7 @@ from .errors import (
 )
 from .params import GRAVITY, FeasibilityLimits, PreviewWeights, WalkingParameters
 from .sim import (
+    CommandFollow,
     ControlParameters,
     Disturbances,
     Push,
@@ -74,6 +75,7 @@ from .trajectory import CSV_COLUMNS, WalkTrajectory, read_csv
 __version__ = "0.1.0"
 
 __all__ = [
+    "CommandFollow",
     "ControlParameters",
     "Disturbances",
     "Push",

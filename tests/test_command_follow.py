@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from mpcwalk.errors import ParameterError
-from mpcwalk.sim.command_follow import CommandFollow, along_heading, dcm_excess, follow_shift, support_heading
+from mpcwalk.geometry import rotation_2d
+from mpcwalk.sim.command_follow import CommandFollow, dcm_excess, follow_shift, support_heading
 
 OMEGA = 3.5
 
@@ -37,14 +38,20 @@ def test_follow_shift_moves_the_capture_point_by_the_rate_times_the_excess():
         follow_shift(innovation, OMEGA, 0.0, 0.005, 0.0)
 
 
-def test_sagittal_part_and_heading_by_hand():
-    shift = np.array([[0.01, 0.02], [0.1, -0.2], [0.0, 0.0]])
-    np.testing.assert_allclose(along_heading(shift, 0.0), [[0.01, 0.0], [0.1, 0.0], [0.0, 0.0]])
-    np.testing.assert_allclose(along_heading(shift, math.pi / 2), [[0.0, 0.02], [0.0, -0.2], [0.0, 0.0]],
-                               atol=1e-15)
-    c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
-    along = 0.01 * c + 0.02 * s
-    np.testing.assert_allclose(along_heading(shift, math.radians(30))[0], [along * c, along * s])
+def test_band_and_shift_in_the_stance_foot_frame_by_hand():
+    """A 6 cm forward capture-point error (band 5 cm) moves the command 1 cm x T/tau forward,
+    whichever way the stance foot faces; the lateral part is dropped in its frame."""
+    follow = CommandFollow()  # band 5 cm, tau 0.05 s, sagittal
+    forward_left = np.array([[0.06, 0.03], [0.0, 0.0]])  # foot frame: 6 cm forward, 3 cm left
+    for yaw in (0.0, math.pi / 4, math.radians(-120)):
+        world = forward_left @ rotation_2d(yaw).T  # rows: position, velocity in the world
+        shift = follow.shift(world, OMEGA, 0.005, "left", yaw, 0.0)
+        expected = np.array([math.cos(yaw), math.sin(yaw)]) * 0.01 * 0.1  # (6 - 5) cm x T / tau
+        np.testing.assert_allclose(shift[0], expected, atol=1e-15)
+        np.testing.assert_allclose(shift[1:], 0.0, atol=1e-15)
+        # at 45 degrees the error is 4.2 cm on each world axis: a world-axis band would not move
+        both = CommandFollow(axes="both").shift(world, OMEGA, 0.005, "right", 0.0, yaw)
+        np.testing.assert_allclose(both[0], expected, atol=1e-15)  # lateral 3 cm: inside the band
     assert support_heading("left", 0.3, -0.2) == 0.3 and support_heading("right", 0.3, -0.2) == -0.2
     assert support_heading("double", 0.3, -0.1) == pytest.approx(0.1)
     assert abs(support_heading("double", math.radians(179), math.radians(-179))) == pytest.approx(math.pi)

@@ -16,22 +16,17 @@ from mpcwalk.com.preview import PreviewController, compute_gains
 from mpcwalk.errors import FootstepError, NoSolutionFound
 from mpcwalk.steps.footsteps import stepseq
 
-from .test_online_property import LEAD_TIME, MARGIN, PARAMS, START, _inside
+from .test_online_property import LEAD_TIME, MARGIN, PARAMS, START, zmp_margin_recorder
 
 #: (lateral distance away from the last support [m], cycles walked before appending it)
 CHANGES = ((0.375, 20), (0.4375, 7), (0.25, 15))
 
 
 def _walker(look_ahead, margins=None):
-    def check_zmp(record):
-        reference = walker.reference
-        zmp = record.com_states[:, 0] - PARAMS.zmp_to_com_ratio * record.com_states[:, 2]
-        for point, sample in zip(zmp, range(record.first_sample, record.first_sample + len(zmp))):
-            margins.append(_inside(point, reference.polygon(sample - reference.first_sample)))
-
     qp = QpWalkingMpc(PARAMS, QpParameters(cost="herdt", jerk_weight=1e-3, zmp_margin=MARGIN))
     walker = OnlineWalker(qp, stepseq(START, PARAMS), PARAMS, lead_time=LEAD_TIME,
-                          look_ahead=look_ahead, on_cycle=None if margins is None else check_zmp)
+                          look_ahead=look_ahead,
+                          on_cycle=None if margins is None else zmp_margin_recorder(margins, lambda: walker))
     return walker
 
 
@@ -49,6 +44,7 @@ def test_without_look_ahead_the_walk_has_no_solution():
     with pytest.raises(NoSolutionFound) as caught:
         walker.run_to_end()
     assert "daqp" in str(caught.value) and "proxsuite" in str(caught.value)
+    assert walker.sample * PARAMS.sampling_period == pytest.approx(4.4)  # where the refusal says
 
 
 def test_the_look_ahead_refuses_it_and_the_walk_goes_on_inside_the_feet():
@@ -73,16 +69,24 @@ def test_the_look_ahead_refuses_it_and_the_walk_goes_on_inside_the_feet():
     assert margins and min(margins) >= MARGIN - 1e-5
 
 
-def test_an_accepted_check_changes_nothing_and_the_twin_is_its_own():
-    walker = _walker(look_ahead=True)
-    walker.advance(CHANGES[0][1])
-    reference, count = walker.reference, walker.rolling.support_count
-    step = _next_step(walker, CHANGES[0][0])
-    walker.check_change([step], count)
-    assert walker.reference is reference and walker.rolling.support_count == count
-    assert walker.twin is not walker.generator and walker.twin.qp_params == walker.generator.qp_params
-    walker.append([step])
-    assert walker.rolling.support(count) == step
+def test_the_look_ahead_leaves_the_walk_as_it_is():
+    """An accepted check changes nothing, and the walk with look-ahead and a check before every
+    change is the walk without either, sample for sample (the twin's warm starts are its own)."""
+    walks = []
+    for look_ahead, check in ((False, False), (True, True)):
+        walker = _walker(look_ahead=look_ahead)
+        for lateral, cycles in CHANGES[:-1]:
+            walker.advance(cycles)
+            step, count = _next_step(walker, lateral), walker.rolling.support_count
+            if check:
+                reference = walker.reference
+                walker.check_change([step], count)
+                assert walker.reference is reference and walker.rolling.support_count == count
+            walker.append([step])
+            assert walker.rolling.support(count) == step
+        walks.append(walker.run_to_end())
+    plain, checked = walks
+    assert np.array_equal(plain.com_position, checked.com_position)
 
 
 def test_preview_control_has_no_twin():

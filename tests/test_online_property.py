@@ -59,6 +59,20 @@ def _inside(point, polygon):
     return min(distances)
 
 
+def zmp_margin_recorder(margins, walker_of):
+    """An ``on_cycle`` callback appending each sample's ZMP margin in the polygon it was walked in.
+
+    The ZMP ``c - z_c/g c''`` of every sample, against the polygon of the phase of the reference
+    the walker (``walker_of()``) held then, by :func:`_inside` (the test's own distances).
+    """
+    def check_zmp(record):
+        reference = walker_of().reference
+        zmp = record.com_states[:, 0] - PARAMS.zmp_to_com_ratio * record.com_states[:, 2]
+        for point, sample in zip(zmp, range(record.first_sample, record.first_sample + len(zmp))):
+            margins.append(_inside(point, reference.polygon(sample - reference.first_sample)))
+    return check_zmp
+
+
 BOUNDS = [-LIMITS.max_backward, LIMITS.max_forward, LIMITS.min_width, LIMITS.max_width,
           LIMITS.max_rotation, -LIMITS.max_rotation]
 change = st.tuples(
@@ -74,17 +88,9 @@ change = st.tuples(
 @given(st.lists(change, min_size=3, max_size=8))
 def test_random_changes_while_walking(changes):
     margins = []
-
-    def check_zmp(record):
-        # The ZMP c - z_c/g c'' of every sample, against the polygon of the phase it was walked in.
-        reference = walker.reference
-        zmp = record.com_states[:, 0] - PARAMS.zmp_to_com_ratio * record.com_states[:, 2]
-        for point, sample in zip(zmp, range(record.first_sample, record.first_sample + len(zmp))):
-            margins.append(_inside(point, reference.polygon(sample - reference.first_sample)))
-
     qp = QpWalkingMpc(PARAMS, QpParameters(cost="herdt", jerk_weight=1e-3, zmp_margin=MARGIN))
-    walker = OnlineWalker(qp, stepseq(START, PARAMS), PARAMS, on_cycle=check_zmp,
-                          lead_time=LEAD_TIME)
+    walker = OnlineWalker(qp, stepseq(START, PARAMS), PARAMS, lead_time=LEAD_TIME,
+                          on_cycle=zmp_margin_recorder(margins, lambda: walker))
     for kind, dx, lateral, dyaw, cycles in changes:
         for value, bound in zip((dx, dx, lateral, lateral, dyaw, dyaw), BOUNDS):
             assume(abs(value - bound) > 1e-6)

@@ -154,6 +154,8 @@ def test_scan_of_the_monotone_pendulum_agrees_with_the_bisection():
     assert np.all(table["scan_trials"] == table["scan_outcomes"].str.len())
     with pytest.raises(ParameterError, match="scan_step"):
         StudyConfig(scan_step=-1.0)
+    with pytest.raises(ParameterError, match="scan_step"):
+        StudyConfig(scan_step=float("inf"))
     with pytest.raises(ParameterError, match="scan_span"):
         StudyConfig(scan_span=1.0)
 

@@ -239,7 +239,7 @@ class OnlineWalker:
         try:
             if self.twin is not None:
                 refuse_unsolvable(self.twin, self.state, reference, first)
-        except FootstepError:
+        except BaseException:  # refused, or the look-ahead itself failed: nothing changes
             rolling.restore(saved)
             raise
         if not keep:

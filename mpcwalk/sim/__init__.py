@@ -3,6 +3,7 @@
 Needs the ``sim`` extra (``pip install 'mpcwalk[sim]'``: MuJoCo) and the ``wholebody`` one.
 """
 
+from .command_follow import CommandFollow
 from .loop import simulate
 from .params import ControlParameters, Disturbances, Push, SimulationParameters
 from .result import SUMMARY_KEYS, SimulationResult
@@ -11,6 +12,7 @@ from .stabilizer import StabilizerParameters
 
 __all__ = [
     "SUMMARY_KEYS",
+    "CommandFollow",
     "ControlParameters",
     "Disturbances",
     "Push",

@@ -8,7 +8,8 @@ the measured state by the part of their capture-point difference
 :math:`\nu_\xi = \nu_c + \nu_{\dot c} / \omega` (:math:`\nu` the measured minus the commanded CoM
 position and velocity, :math:`\xi = c + \dot c / \omega`, Englsberger et al. 2011, "Bipedal
 walking control based on Capture Point dynamics", IROS) that lies outside a band :math:`\pm\delta`
-per axis (a dead zone)
+per axis of the stance foot's frame (a dead zone; the feet's mean heading in double support, so
+that the band does not depend on which way the robot faces)
 
 .. math::
 
@@ -21,14 +22,15 @@ of the measured innovation's. The QP then replans from a state near the measured
 constraints bound the ZMP it commands to the supports (Wieber 2006, "Trajectory free linear model
 predictive control for stable walking in the presence of strong perturbations", Humanoids, where
 the MPC restarts from the perturbed state; here without a reset, the command drawn towards the
-measurement only beyond the band). The band keeps the nominal sway of a walk (up to 7 mm on
-hrp2like's, 26 mm on G1's) out of it, so that the nominal walks stay the default loop's. A step
+measurement only beyond the band). The band keeps hrp2like's nominal walks out of it (their
+capture-point innovation stays below 5 cm: they are the default loop's); G1's default walk
+exceeds it in 51 cycles (README). A step
 of the command's velocity is not an acceleration: the loop keeps it out of the inverse-dynamics
 feedforward (otherwise it commands a CoM acceleration towards the push, which runs away).
 
-:func:`along_heading` keeps only the sagittal part: outwards of the stance foot no step can
-follow a push (the kinematic region keeps the feet apart), and laterally the default loop's pull
-back to the plan survives more (README).
+``axes="sagittal"`` (the default) keeps only the part along the foot's heading: outwards of the
+stance foot no step can follow a push (the kinematic region keeps the feet apart), and laterally
+the default loop's pull back to the plan survives more (README).
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from ..geometry import rotation_2d
 
 #: What :attr:`CommandFollow.axes` may be.
 FOLLOW_AXES = ("both", "sagittal")
@@ -53,7 +56,7 @@ class CommandFollow:
     Attributes:
         time_constant: :math:`\tau` [s] (> 0).
         band: :math:`\delta`, per axis on the capture point [m] (>= 0); above the nominal sway.
-        axes: ``"both"``, or ``"sagittal"``: the stance foot's heading only (:func:`along_heading`).
+        axes: ``"both"``, or ``"sagittal"``: along the stance foot's heading only.
     """
 
     time_constant: float = 0.05
@@ -71,11 +74,18 @@ class CommandFollow:
 
     def shift(self, innovation: np.ndarray, omega: float, period: float, support: str,
               left_yaw: float, right_yaw: float) -> np.ndarray:
-        """``(3, 2)`` move of the command's state this cycle (:func:`follow_shift`, :func:`along_heading`)."""
-        shift = follow_shift(innovation, omega, self.band, period, self.time_constant)
-        if self.axes == "sagittal" and shift.any():
-            shift = along_heading(shift, support_heading(support, left_yaw, right_yaw))
-        return shift
+        """``(3, 2)`` move of the command's state this cycle, world frame (:func:`follow_shift`).
+
+        The innovation is taken into the stance foot's frame (:func:`support_heading`), the band
+        and the shift applied there (``"sagittal"``: its forward axis only), and the shift
+        brought back to the world frame.
+        """
+        foot_to_world = rotation_2d(support_heading(support, left_yaw, right_yaw))
+        local = follow_shift(np.asarray(innovation, dtype=float) @ foot_to_world, omega, self.band,
+                             period, self.time_constant)
+        if self.axes == "sagittal":
+            local[:, 1] = 0.0
+        return local @ foot_to_world.T
 
 
 def dcm_excess(innovation: np.ndarray, omega: float, band: float) -> np.ndarray:
@@ -112,12 +122,6 @@ def follow_shift(innovation: np.ndarray, omega: float, band: float, period: floa
     moved = min(1.0, period / time_constant) * dcm_excess(innovation, omega, band)
     share = np.divide(moved, nu, out=np.zeros(2), where=np.abs(nu) > 0.0)
     return np.array([share * innovation[0], share * innovation[1], np.zeros(2)])
-
-
-def along_heading(shift: np.ndarray, heading: float) -> np.ndarray:
-    """``shift`` ``(3, 2)`` without its component across the heading [rad] (its sagittal part)."""
-    axis = np.array([math.cos(heading), math.sin(heading)])
-    return np.outer(np.asarray(shift, dtype=float) @ axis, axis)
 
 
 def support_heading(support: str, left_yaw: float, right_yaw: float) -> float:

@@ -34,6 +34,7 @@ Models, that is, what a trial runs:
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -146,8 +147,8 @@ class StudyConfig:
         for name in ("push_duration", "force_tolerance", "first_force_factor"):
             if not getattr(self, name) > 0.0:
                 raise ParameterError(name, getattr(self, name), "must be > 0")
-        if not self.scan_step >= 0.0:
-            raise ParameterError("scan_step", self.scan_step, "must be >= 0 [N] (0: no scan)")
+        if not (math.isfinite(self.scan_step) and self.scan_step >= 0.0):
+            raise ParameterError("scan_step", self.scan_step, "must be finite and >= 0 [N] (0: no scan)")
         if not 0.0 <= self.scan_span < 1.0:
             raise ParameterError("scan_span", self.scan_span, "in [0, 1)")
         if self.mass is not None and not self.mass > 0.0:
@@ -274,8 +275,9 @@ def run_push_task(task: PushTask) -> dict[str, Any]:
     issue's figure, and from the capture point), the factor by which a push held for the study's
     duration may exceed them (:func:`~mpcwalk.sim.capture.finite_push_factor`), the force
     bracket, the impulse survived and its fractions of both limits and of the 2-step
-    capturability limit (:func:`stepping_limits`), the number of trials (and of those that
-    ended with a QP without solution) and the task's wall time.
+    capturability limit (:func:`stepping_limits`), the number of the bisection's trials, the
+    number of simulations (the bisection's and the scan's) that ended with a QP without solution,
+    and the task's wall time.
     """
     started = time.perf_counter()
     config = task.config

@@ -28,7 +28,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import FootstepError, ParameterError
+from ..errors import FootstepError, MpcwalkError, ParameterError
 from ..params import FeasibilityLimits, WalkingParameters
 from .footsteps import Footstep, FootstepPlan, Side, check_feasibility
 from .reference import ZmpReference, phase_samples, zmp_reference
@@ -209,10 +209,6 @@ class RollingReference:
             f"{self.first_open_support(sample)} on can change",
         )
 
-    def check(self, first_index: int, steps: Sequence[Footstep], sample: int) -> None:
-        """Raise :class:`FootstepError` unless the change :meth:`change` would make is allowed."""
-        self._rebuild(first_index, steps, sample)
-
     def change(self, first_index: int, steps: Sequence[Footstep], sample: int) -> ZmpReference:
         """Replace the supports from walk index ``first_index`` by ``steps``.
 
@@ -242,12 +238,19 @@ class RollingReference:
 
     def saved(self) -> tuple:
         """What :meth:`change` replaces, for :meth:`restore` (a change tried, then taken back)."""
-        return (self._phases, self._supports, self._zmp, self._left, self._right,
-                self.rebuilt_samples, self.rebuilt_phases, self.reference)
+        return (self._phase_offset, self._support_offset, self._phases, self._supports, self._zmp,
+                self._left, self._right, self.rebuilt_samples, self.rebuilt_phases, self.reference)
 
     def restore(self, saved: tuple) -> None:
-        """Undo the changes made since :meth:`saved` gave ``saved`` (nothing forgotten since)."""
-        (self._phases, self._supports, self._zmp, self._left, self._right,
+        """Undo the changes made since :meth:`saved` gave ``saved``.
+
+        Raises:
+            MpcwalkError: If phases were forgotten since (:meth:`forget_before`): the window moved.
+        """
+        if saved[:2] != (self._phase_offset, self._support_offset):
+            raise MpcwalkError("RollingReference.restore: phases were forgotten since saved(); "
+                               "a tried change can only be taken back before the walk goes on")
+        (_, _, self._phases, self._supports, self._zmp, self._left, self._right,
          self.rebuilt_samples, self.rebuilt_phases, self.reference) = saved
 
     def forget_before(self, sample: int) -> bool:
